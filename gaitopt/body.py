@@ -1,0 +1,334 @@
+"""Planar slender bodies made of straight segments, and their Resistive Force Theory model.
+
+A swimmer is declared by its shape variables and a list of :class:`Segment` objects, each
+giving a material domain ``[lo(s), hi(s)]`` and the body-frame position ``p(eta, s)`` of
+material point ``eta``. From that geometry alone :class:`Swimmer` derives, as CasADi SX
+functions of the shape ``s``:
+
+* ``resistance(s)``: the grand resistance matrix R (3 x 3), and the shape coupling V (3 x n),
+  so that the body-frame force and torque are ``[Fx, Fy, M] = R xi + V u`` (paper eq. G07_2);
+* ``connection(s)``: the local connection ``A = -R^{-1} V``, ``xi = A(s) u``;
+* ``metric(s)``: the dissipation metric ``M = W - V^T R^{-1} V``, ``P = u^T M u``.
+
+RFT (paper eq. 3.1): ``f = C_par (v.t) t + C_perp (v.n) n``, with the material velocity
+taken at fixed ``eta``: ``v = (vx, vy) + omega J p + (dp/ds) u``. Domains that change with
+``s`` (growing, telescopic links) add material without moving it, so they need no
+special treatment: only ``dp/ds`` at fixed ``eta`` enters the velocity.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from types import MappingProxyType
+from typing import Any, Callable, Mapping, Sequence
+
+import casadi as ca
+import numpy as np
+
+from . import se2
+from .errors import InputError, ModelError, ShapeBoundsError
+
+# Two Gauss-Legendre points integrate polynomials of degree <= 3 exactly. On a straight
+# segment p is affine in eta, so the tangent and |dp/deta| are constant, the velocity is
+# affine in eta, and every integrand (force: degree 1; torque, resistance and power:
+# degree 2) is a polynomial of degree <= 2. Two points are therefore exact.
+_GAUSS_X = np.array([-1.0, 1.0]) / np.sqrt(3.0)
+_GAUSS_W = np.array([1.0, 1.0])
+
+_J = ca.DM([[0.0, -1.0], [1.0, 0.0]])  # rotation by +90 degrees
+
+
+@dataclass(frozen=True)
+class Segment:
+    """A straight piece of the body.
+
+    Parameters
+    ----------
+    lo, hi
+        Ends of the material domain ``[lo(s), hi(s)]`` (SX expressions of the shape
+        symbol, or numbers).
+    position
+        Body-frame position ``p(eta, s)`` (2-vector SX expression), affine in ``eta``.
+    name
+        Label used in plots and error messages.
+    """
+
+    lo: Any
+    hi: Any
+    position: Any
+    name: str = ""
+
+
+SegmentBuilder = Callable[[ca.SX, ca.SX], Sequence[Segment]]
+
+
+def _as_float_vector(values: Any, name: str, size: int) -> np.ndarray:
+    try:
+        arr = np.asarray(values, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be {size} numbers, got {values!r}") from None
+    if arr.size != size:
+        raise InputError(f"{name} must have {size} entries, got {arr.size}: {values!r}")
+    return arr
+
+
+class Swimmer:
+    """A planar RFT swimmer built from straight segments.
+
+    Parameters
+    ----------
+    name
+        Model name (``"stretching"``, ``"purcell"``, ... or a user's own).
+    shape_names
+        Names of the shape variables ``s``, in order.
+    segments
+        ``segments(s, eta)`` returns the list of :class:`Segment` for the shape symbol
+        ``s`` (SX, n x 1) and the material-coordinate symbol ``eta`` (SX scalar).
+    lower, upper
+        Box bounds of the admissible shapes.
+    reference_shape
+        The shape ``s*`` used by the controllability analysis and as default gait start.
+    c_par, c_perp
+        RFT drag coefficients (paper eq. 3.1). Defaults: the slender limit 1 and 2.
+    parameters
+        The keyword arguments that rebuild this swimmer with ``gaitopt.models.create``.
+    length_scale
+        A characteristic body length, used to compare translations with rotations.
+    max_rate
+        Default rate bound per shape variable (``None`` where unbounded), used by the
+        planner where the model itself needs one (growing links).
+    mirror
+        ``(P, c)`` when reflecting the body across its x-axis maps shape ``s`` to
+        ``P s + c`` (the two-link models), else ``None``.
+    """
+
+    def __init__(
+        self,
+        name: str,
+        shape_names: Sequence[str],
+        segments: SegmentBuilder,
+        *,
+        lower: Sequence[float],
+        upper: Sequence[float],
+        reference_shape: Sequence[float],
+        c_par: float = 1.0,
+        c_perp: float = 2.0,
+        parameters: Mapping[str, Any] | None = None,
+        length_scale: float = 1.0,
+        max_rate: Sequence[float | None] | None = None,
+        mirror: tuple[np.ndarray, np.ndarray] | None = None,
+    ) -> None:
+        names = tuple(str(n) for n in shape_names)
+        n = len(names)
+        if n < 1 or len(set(names)) != n:
+            raise InputError(f"shape_names must be distinct and non-empty, got {names!r}")
+        check_positive("c_par", c_par)
+        check_positive("c_perp", c_perp)
+        check_positive("length_scale", length_scale)
+        lo = _as_float_vector(lower, "lower", n)
+        hi = _as_float_vector(upper, "upper", n)
+        ref = _as_float_vector(reference_shape, "reference_shape", n)
+        for i, nm in enumerate(names):
+            if not (np.isfinite(lo[i]) and np.isfinite(hi[i]) and lo[i] < hi[i]):
+                raise InputError(f"bounds of {nm} must be finite with lower < upper, got [{lo[i]}, {hi[i]}]")
+            if not (lo[i] < ref[i] < hi[i]):
+                raise InputError(
+                    f"bounds [{lo[i]:g}, {hi[i]:g}] of {nm} exclude the reference shape {nm} = {ref[i]:g}"
+                )
+        rates: tuple[float | None, ...] = (None,) * n
+        if max_rate is not None:
+            if len(max_rate) != n:
+                raise InputError(f"max_rate must have {n} entries, got {len(max_rate)}")
+            rates = tuple(None if r is None else float(r) for r in max_rate)
+            for nm, r in zip(names, rates):
+                if r is not None:
+                    check_positive(f"max_rate of {nm}", r)
+
+        self.name = str(name)
+        self.shape_names = names
+        self.n_shape = n
+        self.lower = _frozen(lo)
+        self.upper = _frozen(hi)
+        self.reference_shape = _frozen(ref)
+        self.c_par = float(c_par)
+        self.c_perp = float(c_perp)
+        self.parameters: Mapping[str, Any] = MappingProxyType(dict(parameters or {}))
+        self.length_scale = float(length_scale)
+        self.max_rate = rates
+        self.mirror = None if mirror is None else (_frozen(np.asarray(mirror[0], float)), _frozen(np.asarray(mirror[1], float)))
+        # Symbolic caches used by gaitopt.lie (brackets are built once per swimmer).
+        self._cache: dict[Any, Any] = {}
+
+        self.shape_symbol = ca.SX.sym("s", n)
+        eta = ca.SX.sym("eta")
+        segs = list(segments(self.shape_symbol, eta))
+        if not segs:
+            raise ModelError(f"swimmer {name!r} has no segments")
+        self._segment_functions = [self._segment_function(seg, eta, k) for k, seg in enumerate(segs)]
+        self.segment_names = tuple(seg.name or f"segment {k}" for k, seg in enumerate(segs))
+        R, V, W = self._rft_matrices(segs, eta)
+        A = -ca.solve(R, V)
+        M = W + ca.mtimes(V.T, A)  # W - V^T R^{-1} V, the Schur complement: power with xi eliminated
+        s = self.shape_symbol
+        self.resistance_function = ca.Function("resistance", [s], [R, V], ["s"], ["R", "V"])
+        self.connection_function = ca.Function("connection", [s], [A], ["s"], ["A"])
+        self.metric_function = ca.Function("metric", [s], [M], ["s"], ["M"])
+        self.connection_expression = A
+        self.metric_expression = M
+        self._check_physical()
+
+    # ------------------------------------------------------------------ building
+    def _segment_function(self, seg: Segment, eta: ca.SX, k: int) -> ca.Function:
+        p = ca.SX(seg.position)
+        if p.shape != (2, 1):
+            raise ModelError(f"segment {k} of {self.name!r}: position must be a 2-vector, got shape {p.shape}")
+        if not ca.jacobian(ca.jacobian(p, eta), eta).is_zero():
+            raise ModelError(
+                f"segment {k} of {self.name!r} is not straight: position must be affine in eta"
+            )
+        return ca.Function(f"segment_{k}", [self.shape_symbol, eta], [p, ca.SX(seg.lo), ca.SX(seg.hi)])
+
+    def _rft_matrices(self, segs: Sequence[Segment], eta: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX]:
+        s = self.shape_symbol
+        n = self.n_shape
+        R = ca.SX.zeros(3, 3)
+        V = ca.SX.zeros(3, n)
+        W = ca.SX.zeros(n, n)
+        for seg in segs:
+            p = ca.SX(seg.position)
+            lo, hi = ca.SX(seg.lo), ca.SX(seg.hi)
+            dp_deta = ca.jacobian(p, eta)
+            dp_ds = ca.jacobian(p, s)
+            speed = ca.norm_2(dp_deta)
+            t = dp_deta / speed
+            nrm = ca.mtimes(_J, t)
+            K = self.c_par * ca.mtimes(t, t.T) + self.c_perp * ca.mtimes(nrm, nrm.T)
+            for x, w in zip(_GAUSS_X, _GAUSS_W):
+                eta_q = lo + (hi - lo) * (x + 1) / 2
+                dl = w * (hi - lo) / 2 * ca.substitute(speed, eta, eta_q)
+                Kq = ca.substitute(K, eta, eta_q)
+                pq = ca.substitute(p, eta, eta_q)
+                Bxi = ca.horzcat(ca.DM.eye(2), ca.mtimes(_J, pq))  # velocity per unit xi
+                Bu = ca.substitute(dp_ds, eta, eta_q)  # velocity per unit shape rate
+                R += dl * ca.mtimes([Bxi.T, Kq, Bxi])
+                V += dl * ca.mtimes([Bxi.T, Kq, Bu])
+                W += dl * ca.mtimes([Bu.T, Kq, Bu])
+        return R, V, W
+
+    def _check_physical(self) -> None:
+        R, _ = self.resistance_function(self.reference_shape)
+        eig = np.linalg.eigvalsh(np.asarray(R))
+        if not np.all(np.isfinite(eig)) or eig.min() <= 0:
+            raise ModelError(
+                f"the resistance matrix of {self.name!r} at the reference shape is not positive "
+                f"definite (eigenvalues {eig}); check that every segment has hi > lo"
+            )
+
+    # ------------------------------------------------------------------ validation
+    def validate_shape(self, s: Any, *, check_bounds: bool = True, name: str = "shape") -> np.ndarray:
+        """Return ``s`` as a float array after checking its length, finiteness and bounds.
+
+        Raises
+        ------
+        InputError
+            Wrong length or a non-finite entry.
+        ShapeBoundsError
+            An entry outside ``[lower, upper]`` (unless ``check_bounds=False``).
+        """
+        arr = _as_float_vector(s, name, self.n_shape)
+        for i, nm in enumerate(self.shape_names):
+            if not np.isfinite(arr[i]):
+                raise InputError(f"{name}: {nm} = {arr[i]} is not finite")
+        if check_bounds:
+            tol = 1e-9 * (1 + np.abs(self.upper - self.lower))
+            for i, nm in enumerate(self.shape_names):
+                if not (self.lower[i] - tol[i] <= arr[i] <= self.upper[i] + tol[i]):
+                    raise ShapeBoundsError(
+                        f"{name}: {nm} = {arr[i]:g} is outside the bounds "
+                        f"[{self.lower[i]:g}, {self.upper[i]:g}] of model {self.name!r} "
+                        "(pass check_bounds=False to evaluate anyway)"
+                    )
+        return arr
+
+    def index(self, variable: int | str) -> int:
+        """Index of a shape variable given by name or index."""
+        from .errors import UnknownNameError
+
+        if isinstance(variable, (bool, np.bool_)):
+            raise InputError(f"a shape variable is a name or an index, got {variable!r}")
+        if isinstance(variable, (int, np.integer)):
+            if not 0 <= int(variable) < self.n_shape:
+                raise InputError(
+                    f"shape index {variable} is out of range 0..{self.n_shape - 1} for model {self.name!r}"
+                )
+            return int(variable)
+        if isinstance(variable, str):
+            if variable not in self.shape_names:
+                raise UnknownNameError(
+                    f"unknown shape variable {variable!r} of model {self.name!r}; "
+                    f"accepted: {', '.join(self.shape_names)}"
+                )
+            return self.shape_names.index(variable)
+        raise InputError(f"a shape variable is a name or an index, got {variable!r}")
+
+    # ------------------------------------------------------------------ numeric API
+    def resistance(self, s: Any, *, check_bounds: bool = True) -> tuple[np.ndarray, np.ndarray]:
+        """Grand resistance matrix R (3 x 3) and shape coupling V (3 x n) at shape ``s``."""
+        R, V = self.resistance_function(self.validate_shape(s, check_bounds=check_bounds))
+        return np.asarray(R), np.asarray(V)
+
+    def connection(self, s: Any, *, check_bounds: bool = True) -> np.ndarray:
+        """Local connection A(s) (3 x n): body velocity ``xi = A(s) u``."""
+        return np.asarray(self.connection_function(self.validate_shape(s, check_bounds=check_bounds)))
+
+    def metric(self, s: Any, *, check_bounds: bool = True) -> np.ndarray:
+        """Dissipation metric M(s) (n x n): power ``P = u^T M(s) u``."""
+        return np.asarray(self.metric_function(self.validate_shape(s, check_bounds=check_bounds)))
+
+    def body_points(
+        self, s: Any, pose: Sequence[float] = (0.0, 0.0, 0.0), samples: int = 2, *, check_bounds: bool = True
+    ) -> list[np.ndarray]:
+        """Lab-frame polylines of each segment (``samples`` x 2 arrays), for drawing."""
+        s = self.validate_shape(s, check_bounds=check_bounds)
+        g = _as_float_vector(pose, "pose", 3)
+        if int(samples) < 2:
+            raise InputError(f"samples must be >= 2, got {samples}")
+        c, sn = np.cos(g[2]), np.sin(g[2])
+        rot = np.array([[c, -sn], [sn, c]])
+        lines = []
+        for f in self._segment_functions:
+            _, lo, hi = f(s, 0.0)
+            etas = np.linspace(float(lo), float(hi), int(samples))
+            pts = np.hstack([np.asarray(f(s, e)[0]) for e in etas]).T
+            lines.append(pts @ rot.T + g[:2])
+        return lines
+
+    def body_velocity(self, s: Any, u: Any) -> np.ndarray:
+        """Body velocity ``xi = A(s) u`` for shape ``s`` and shape rate ``u``."""
+        u = _as_float_vector(u, "u", self.n_shape)
+        return self.connection(s) @ u
+
+    def lab_velocity(self, pose: Any, s: Any, u: Any) -> np.ndarray:
+        """Lab-frame pose rate for pose ``g``, shape ``s`` and shape rate ``u``."""
+        g = _as_float_vector(pose, "pose", 3)
+        return np.asarray(se2.body_to_lab(g[2], self.body_velocity(s, u)), dtype=float)
+
+    def __repr__(self) -> str:
+        return f"<Swimmer {self.name} shape=({', '.join(self.shape_names)})>"
+
+
+def check_positive(name: str, value: Any) -> float:
+    """Return ``value`` as a float after checking that it is finite and > 0."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be a positive number, got {value!r}") from None
+    if not (np.isfinite(v) and v > 0):
+        raise InputError(f"{name} must be a positive finite number, got {value!r}")
+    return v
+
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    a = np.array(a, dtype=float)
+    a.setflags(write=False)
+    return a

@@ -1,0 +1,55 @@
+"""Exceptions raised by gaitopt.
+
+Every exception derives from :class:`GaitoptError` and from the built-in exception a
+caller would naturally catch (``ValueError`` for bad input, ``RuntimeError`` for a
+failed computation), so both ``except GaitoptError`` and ``except ValueError`` work.
+"""
+
+from __future__ import annotations
+
+
+class GaitoptError(Exception):
+    """Base class of every gaitopt exception."""
+
+
+class InputError(GaitoptError, ValueError):
+    """An argument has the wrong type, size or value."""
+
+
+class ShapeBoundsError(InputError):
+    """A shape lies outside the model's box bounds."""
+
+
+class UnknownNameError(InputError, KeyError):
+    """A model, shape variable or option name is not known."""
+
+    def __str__(self) -> str:  # KeyError would otherwise quote the message
+        return str(self.args[0]) if self.args else ""
+
+
+class ModelError(GaitoptError, ValueError):
+    """A swimmer definition is not physical or not supported (e.g. a curved segment)."""
+
+
+class UncontrollableError(GaitoptError, RuntimeError):
+    """The swimmer cannot generate every SE(2) direction with periodic gaits."""
+
+
+class PlanningError(GaitoptError, RuntimeError):
+    """IPOPT did not find a gait, or the gait failed its verification."""
+
+
+class ProblemFileError(InputError):
+    """A problem or sweep file is malformed."""
+
+
+__all__ = [
+    "GaitoptError",
+    "InputError",
+    "ShapeBoundsError",
+    "UnknownNameError",
+    "ModelError",
+    "UncontrollableError",
+    "PlanningError",
+    "ProblemFileError",
+]

@@ -1,0 +1,391 @@
+"""The model library: the paper's four length-changing two-link swimmers, the scallop,
+and Purcell's three-link and the N-link swimmers.
+
+Every model is built from its geometry (paper Section 4) through :class:`gaitopt.body.Swimmer`;
+nothing is typed in from the paper's printed matrices. Body frame of the two-link models:
+origin at the hinge, x-axis along the bisector, link "+" along angle +sigma and link "-"
+along -sigma (paper Fig. 2, eq. G03).
+"""
+
+from __future__ import annotations
+
+from math import pi
+from typing import Any, Callable, Sequence
+
+import casadi as ca
+import numpy as np
+
+from .body import Segment, Swimmer, check_positive
+from .errors import InputError, UnknownNameError
+
+SIGMA_RANGE = (pi / 12, 11 * pi / 12)
+
+
+def _direction(angle: Any) -> ca.SX:
+    return ca.vertcat(ca.cos(angle), ca.sin(angle))
+
+
+def _range(name: str, value: Sequence[float]) -> tuple[float, float]:
+    try:
+        lo, hi = (float(v) for v in value)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be a pair (lower, upper), got {value!r}") from None
+    if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
+        raise InputError(f"{name} must satisfy lower < upper, got {value!r}")
+    return lo, hi
+
+
+def _two_link_mirror(n: int, flip: Sequence[int] = (), offset: Sequence[float] | None = None, swap: tuple[int, int] | None = None):
+    """Shape map of the reflection across the bisector (swaps the + and - links)."""
+    P = np.eye(n)
+    if swap is not None:
+        i, j = swap
+        P[[i, j]] = P[[j, i]]
+    for k in flip:
+        P[k, k] = -1.0
+    c = np.zeros(n) if offset is None else np.asarray(offset, float)
+    return P, c
+
+
+def stretching(
+    *,
+    c_par: float = 1.0,
+    c_perp: float = 2.0,
+    length: float = 1.0,
+    sigma_range: Sequence[float] = SIGMA_RANGE,
+    gamma_range: Sequence[float] | None = None,
+) -> Swimmer:
+    """Stretching links (paper Sec. 4.1): ``s = (sigma, gamma_plus, gamma_minus)``.
+
+    Each link is ``S = [0, 1]`` with ``p(eta) = eta * gamma * e_pm``: a uniform active
+    strain ``gamma`` (the link's length). Reference shape ``s* = (pi/4, length, length)``.
+    ``gamma_range`` defaults to ``(0.5, 1.5) * length``.
+    """
+    L = check_positive("length", length)
+    sig = _range("sigma_range", sigma_range)
+    gam = _range("gamma_range", gamma_range if gamma_range is not None else (0.5 * L, 1.5 * L))
+    if gam[0] <= 0:
+        raise InputError(f"gamma_range must be positive (a link length), got {gamma_range!r}")
+
+    def segments(s: ca.SX, eta: ca.SX) -> list[Segment]:
+        sigma, gp, gm = s[0], s[1], s[2]
+        return [
+            Segment(0, 1, eta * gp * _direction(sigma), "+"),
+            Segment(0, 1, eta * gm * _direction(-sigma), "-"),
+        ]
+
+    return Swimmer(
+        "stretching",
+        ("sigma", "gamma_plus", "gamma_minus"),
+        segments,
+        lower=(sig[0], gam[0], gam[0]),
+        upper=(sig[1], gam[1], gam[1]),
+        reference_shape=(pi / 4, L, L),
+        c_par=c_par,
+        c_perp=c_perp,
+        parameters=dict(c_par=c_par, c_perp=c_perp, length=L, sigma_range=sig, gamma_range=gam),
+        length_scale=2 * L,
+        mirror=_two_link_mirror(3, swap=(1, 2)),
+    )
+
+
+def sliding(
+    *,
+    c_par: float = 1.0,
+    c_perp: float = 2.0,
+    length: float = 1.0,
+    beta: float | None = None,
+    sigma_range: Sequence[float] = SIGMA_RANGE,
+) -> Swimmer:
+    """Sliding links (paper Sec. 4.2): ``s = (sigma, a)``.
+
+    An inextensible wire of length ``L`` slides through the hinge:
+    ``S+ = [a, 0]`` with ``p = (eta - a) e+`` and ``S- = [-L - a, 0]`` with
+    ``p = (eta + L + a) e-``, for ``a`` in ``[-L + beta, -beta]`` (default ``beta = L/10``).
+    Reference shape ``s* = (pi/4, -L/2)``.
+    """
+    L = check_positive("length", length)
+    b = check_positive("beta", beta if beta is not None else 0.1 * L)
+    if b >= L / 2:
+        raise InputError(f"beta must be < length/2 = {L / 2:g}, got {b:g}")
+    sig = _range("sigma_range", sigma_range)
+
+    def segments(s: ca.SX, eta: ca.SX) -> list[Segment]:
+        sigma, a = s[0], s[1]
+        return [
+            Segment(a, 0, (eta - a) * _direction(sigma), "+"),
+            Segment(-L - a, 0, (eta + L + a) * _direction(-sigma), "-"),
+        ]
+
+    return Swimmer(
+        "sliding",
+        ("sigma", "a"),
+        segments,
+        lower=(sig[0], -L + b),
+        upper=(sig[1], -b),
+        reference_shape=(pi / 4, -L / 2),
+        c_par=c_par,
+        c_perp=c_perp,
+        parameters=dict(c_par=c_par, c_perp=c_perp, length=L, beta=b, sigma_range=sig),
+        length_scale=L,
+        # mirror: l+ = -a <-> l- = L + a, i.e. a -> -L - a
+        mirror=_two_link_mirror(2, flip=(1,), offset=(0.0, -L)),
+    )
+
+
+def growing(
+    *,
+    c_par: float = 1.0,
+    c_perp: float = 2.0,
+    length: float = 1.0,
+    min_length: float | None = None,
+    max_length: float | None = None,
+    growth_rate: float = 2.0,
+    sigma_range: Sequence[float] = SIGMA_RANGE,
+) -> Swimmer:
+    """Growing links (paper Sec. 4.3): ``s = (sigma, b_plus, b_minus)``.
+
+    ``S = [0, b]`` with ``p = eta e_pm``: material is fixed and new material appears at
+    the tip, so the b-controls produce no velocity or dissipation of their own.
+    ``b`` lies in ``[min_length, max_length]`` (defaults ``0.1 L`` and ``2 L``);
+    ``growth_rate`` is the default bound on ``|b_dot|`` used by the planner, since
+    physical growth has a finite speed. Reference shape ``s* = (pi/4, L, L)``.
+    """
+    L = check_positive("length", length)
+    lo = check_positive("min_length", min_length if min_length is not None else 0.1 * L)
+    hi = check_positive("max_length", max_length if max_length is not None else 2.0 * L)
+    rate = check_positive("growth_rate", growth_rate)
+    sig = _range("sigma_range", sigma_range)
+
+    def segments(s: ca.SX, eta: ca.SX) -> list[Segment]:
+        sigma, bp, bm = s[0], s[1], s[2]
+        return [
+            Segment(0, bp, eta * _direction(sigma), "+"),
+            Segment(0, bm, eta * _direction(-sigma), "-"),
+        ]
+
+    return Swimmer(
+        "growing",
+        ("sigma", "b_plus", "b_minus"),
+        segments,
+        lower=(sig[0], lo, lo),
+        upper=(sig[1], hi, hi),
+        reference_shape=(pi / 4, L, L),
+        c_par=c_par,
+        c_perp=c_perp,
+        parameters=dict(
+            c_par=c_par, c_perp=c_perp, length=L, min_length=lo, max_length=hi, growth_rate=rate, sigma_range=sig
+        ),
+        length_scale=2 * L,
+        max_rate=(None, rate, rate),
+        mirror=_two_link_mirror(3, swap=(1, 2)),
+    )
+
+
+def telescopic(
+    *,
+    c_par: float = 1.0,
+    c_perp: float = 2.0,
+    length: float = 1.0,
+    extension_range: Sequence[float] | None = None,
+    sigma_range: Sequence[float] = SIGMA_RANGE,
+) -> Swimmer:
+    """Telescopic links (paper Sec. 4.4): ``s = (sigma, a_plus, a_minus)``.
+
+    Each link has a fixed outer section ``[0, L]`` (``p = eta e_pm``) and an exposed inner
+    section ``[a_hat, 0]`` at ``p = (L + eta - a_hat) e_pm``; new material appears at the
+    junction. ``a_hat = -(exposed inner length)`` lies in ``-extension_range`` (default
+    exposed length in ``[0.1 L, 1.5 L]``). Reference shape ``s* = (pi/4, -L, -L)``.
+    """
+    L = check_positive("length", length)
+    ext = _range("extension_range", extension_range if extension_range is not None else (0.1 * L, 1.5 * L))
+    if ext[0] <= 0:
+        raise InputError(f"extension_range must be positive (exposed lengths), got {extension_range!r}")
+    sig = _range("sigma_range", sigma_range)
+
+    def segments(s: ca.SX, eta: ca.SX) -> list[Segment]:
+        sigma, ap, am = s[0], s[1], s[2]
+        ep, em = _direction(sigma), _direction(-sigma)
+        return [
+            Segment(0, L, eta * ep, "+ outer"),
+            Segment(0, L, eta * em, "- outer"),
+            Segment(ap, 0, (L + eta - ap) * ep, "+ inner"),
+            Segment(am, 0, (L + eta - am) * em, "- inner"),
+        ]
+
+    return Swimmer(
+        "telescopic",
+        ("sigma", "a_plus", "a_minus"),
+        segments,
+        lower=(sig[0], -ext[1], -ext[1]),
+        upper=(sig[1], -ext[0], -ext[0]),
+        reference_shape=(pi / 4, -L, -L),
+        c_par=c_par,
+        c_perp=c_perp,
+        parameters=dict(c_par=c_par, c_perp=c_perp, length=L, extension_range=ext, sigma_range=sig),
+        length_scale=4 * L,
+        mirror=_two_link_mirror(3, swap=(1, 2)),
+    )
+
+
+def scallop(
+    *, c_par: float = 1.0, c_perp: float = 2.0, length: float = 1.0, sigma_range: Sequence[float] = SIGMA_RANGE
+) -> Swimmer:
+    """Purcell's scallop: two rigid links of length ``L`` and one shape variable ``sigma``.
+
+    It cannot swim (the scallop theorem); it is the reference for a negative verdict.
+    """
+    L = check_positive("length", length)
+    sig = _range("sigma_range", sigma_range)
+
+    def segments(s: ca.SX, eta: ca.SX) -> list[Segment]:
+        return [Segment(0, L, eta * _direction(s[0]), "+"), Segment(0, L, eta * _direction(-s[0]), "-")]
+
+    return Swimmer(
+        "scallop",
+        ("sigma",),
+        segments,
+        lower=(sig[0],),
+        upper=(sig[1],),
+        reference_shape=(pi / 4,),
+        c_par=c_par,
+        c_perp=c_perp,
+        parameters=dict(c_par=c_par, c_perp=c_perp, length=L, sigma_range=sig),
+        length_scale=2 * L,
+        mirror=(np.eye(1), np.zeros(1)),
+    )
+
+
+def nlink(
+    n: int = 4,
+    *,
+    link_lengths: Sequence[float] | None = None,
+    frame_link: int | None = None,
+    c_par: float = 1.0,
+    c_perp: float = 2.0,
+    joint_limit: float = 2 * pi / 3,
+    reference_shape: Sequence[float] | None = None,
+    name: str = "nlink",
+) -> Swimmer:
+    """N-link swimmer: ``n`` straight links in a chain, ``n - 1`` joint angles.
+
+    Chain convention: the heading of link ``k + 1`` is that of link ``k`` plus
+    ``alpha_{k+1}``. The body frame sits at the middle of link ``frame_link``
+    (0-based, default the central link ``(n - 1) // 2``) with x along it.
+    Joint angles are bounded by ``|alpha| <= joint_limit``. The reference shape defaults
+    to a gently bent chain (``alpha_k = (-1)^k pi/8``... see ``reference_shape``) when
+    not given; pass ``reference_shape`` to choose another.
+    """
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 2:
+        raise InputError(f"n (number of links) must be an integer >= 2, got {n!r}")
+    n = int(n)
+    lengths = tuple(float(v) for v in (link_lengths if link_lengths is not None else (1.0,) * n))
+    if len(lengths) != n:
+        raise InputError(f"link_lengths must have {n} entries, got {len(lengths)}")
+    for k, l in enumerate(lengths):
+        check_positive(f"link_lengths[{k}]", l)
+    f = (n - 1) // 2 if frame_link is None else frame_link
+    if isinstance(f, bool) or not isinstance(f, (int, np.integer)) or not 0 <= f < n:
+        raise InputError(f"frame_link must be an integer in 0..{n - 1}, got {frame_link!r}")
+    f = int(f)
+    lim = check_positive("joint_limit", joint_limit)
+    if reference_shape is None:
+        ref = tuple(pi / 6 * (-1) ** k for k in range(n - 1))
+    else:
+        ref = tuple(float(v) for v in reference_shape)
+
+    def segments(s: ca.SX, eta: ca.SX) -> list[Segment]:
+        headings: list[Any] = [0] * n
+        for k in range(f + 1, n):
+            headings[k] = headings[k - 1] + s[k - 1]
+        for k in range(f - 1, -1, -1):
+            headings[k] = headings[k + 1] - s[k]
+        segs: dict[int, Segment] = {}
+        lf = lengths[f]
+        segs[f] = Segment(-lf / 2, lf / 2, eta * ca.vertcat(1, 0), f"link {f + 1}")
+        joint: Any = ca.vertcat(lf / 2, 0)
+        for k in range(f + 1, n):  # links ahead of the frame link: eta from their rear joint
+            segs[k] = Segment(0, lengths[k], joint + eta * _direction(headings[k]), f"link {k + 1}")
+            joint = joint + lengths[k] * _direction(headings[k])
+        joint = ca.vertcat(-lf / 2, 0)
+        for k in range(f - 1, -1, -1):  # links behind: eta from their front joint, backwards
+            segs[k] = Segment(0, lengths[k], joint - eta * _direction(headings[k]), f"link {k + 1}")
+            joint = joint - lengths[k] * _direction(headings[k])
+        return [segs[k] for k in range(n)]
+
+    return Swimmer(
+        name,
+        tuple(f"alpha_{k}" for k in range(1, n)),
+        segments,
+        lower=(-lim,) * (n - 1),
+        upper=(lim,) * (n - 1),
+        reference_shape=ref,
+        c_par=c_par,
+        c_perp=c_perp,
+        parameters=dict(
+            n=n, link_lengths=lengths, frame_link=f, c_par=c_par, c_perp=c_perp, joint_limit=lim, reference_shape=ref
+        ),
+        length_scale=float(sum(lengths)),
+    )
+
+
+def purcell(
+    *,
+    link_lengths: Sequence[float] = (1.0, 1.0, 1.0),
+    c_par: float = 1.0,
+    c_perp: float = 2.0,
+    joint_limit: float = 2 * pi / 3,
+    reference_shape: Sequence[float] | None = None,
+) -> Swimmer:
+    """Purcell's three-link swimmer: ``s = (alpha_1, alpha_2)``, the two joint angles in
+    the chain convention, with the body frame at the middle of the central link."""
+    sw = nlink(
+        3,
+        link_lengths=link_lengths,
+        frame_link=1,
+        c_par=c_par,
+        c_perp=c_perp,
+        joint_limit=joint_limit,
+        reference_shape=reference_shape,
+        name="purcell",
+    )
+    params = dict(sw.parameters)
+    del params["n"], params["frame_link"]
+    object.__setattr__(sw, "parameters", type(sw.parameters)(params))
+    return sw
+
+
+_FACTORIES: dict[str, Callable[..., Swimmer]] = {
+    "stretching": stretching,
+    "sliding": sliding,
+    "growing": growing,
+    "telescopic": telescopic,
+    "scallop": scallop,
+    "purcell": purcell,
+    "nlink": nlink,
+}
+
+
+def available() -> tuple[str, ...]:
+    """Names of the models in the library."""
+    return tuple(_FACTORIES)
+
+
+def create(name: str, **parameters: Any) -> Swimmer:
+    """Build the library model ``name`` with keyword ``parameters``.
+
+    Raises
+    ------
+    UnknownNameError
+        ``name`` is not a library model, or a parameter is not one of the model's.
+    """
+    if name not in _FACTORIES:
+        raise UnknownNameError(f"unknown model {name!r}; available: {', '.join(_FACTORIES)}")
+    factory = _FACTORIES[name]
+    import inspect
+
+    accepted = [p for p in inspect.signature(factory).parameters]
+    for key in parameters:
+        if key not in accepted:
+            raise UnknownNameError(f"model {name!r} has no parameter {key!r}; accepted: {', '.join(accepted)}")
+    return factory(**parameters)
