@@ -1,1 +1,47 @@
-"""gaitopt."""
+"""gaitopt: optimal, verified gaits for slender microswimmers.
+
+Three questions, one model:
+
+* Can it steer?  :func:`bracket`, :func:`brackets`, :func:`controllability`.
+* How should it move?  :class:`Planner`, :func:`plan` (direct collocation + IPOPT).
+* Is that answer true?  :func:`verify` re-integrates a :class:`Gait` independently.
+
+Models live in :mod:`gaitopt.models`; SE(2) helpers in :mod:`gaitopt.se2`.
+"""
+
+from . import models, se2
+from .body import Segment, Swimmer
+from .controllability import ControllabilityReport, ControllabilityScan, controllability, controllability_scan
+from .errors import (
+    GaitoptError,
+    InputError,
+    ModelError,
+    PlanningError,
+    ShapeBoundsError,
+    UncontrollableError,
+    UnknownNameError,
+)
+from .lie import bracket, bracket_function, brackets
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "models",
+    "se2",
+    "Segment",
+    "Swimmer",
+    "bracket",
+    "brackets",
+    "bracket_function",
+    "controllability",
+    "controllability_scan",
+    "ControllabilityReport",
+    "ControllabilityScan",
+    "GaitoptError",
+    "InputError",
+    "ModelError",
+    "PlanningError",
+    "ShapeBoundsError",
+    "UncontrollableError",
+    "UnknownNameError",
+]

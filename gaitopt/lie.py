@@ -167,3 +167,28 @@ def brackets(swimmer: Swimmer, s: Any = None, depth: int = 3, *, check_bounds: b
     s = swimmer.reference_shape if s is None else swimmer.validate_shape(s, check_bounds=check_bounds)
     values = np.asarray(bracket_function(swimmer, words)(s))
     return {word_names(swimmer, w): values[:, k].copy() for k, w in enumerate(words)}
+
+
+def bracket_loop(swimmer: Swimmer, word: Word, eps: float) -> list[tuple[float, np.ndarray]]:
+    """Piecewise-constant control loop that generates the bracket ``word`` (paper eqs. 2.10-2.11).
+
+    A generator ``i`` is ``u = +e_i`` for time ``eps``; ``[w1, w2]`` is the group
+    commutator ``L(w1) L(w2) L(w1)^{-1} L(w2)^{-1}``, the inverse of a loop being its
+    pieces reversed with opposite rates. For a word of depth k,
+    ``log(g_end) = eps^k [word](s) + O(eps^(k+1))``.
+    """
+    w = normalize_word(swimmer, word)
+    _check_depth(w)
+    if not (np.isfinite(eps) and eps > 0):
+        raise InputError(f"eps must be a positive number, got {eps!r}")
+
+    def build(w: Any) -> list[tuple[float, np.ndarray]]:
+        if isinstance(w, int):
+            u = np.zeros(swimmer.n_shape)
+            u[w] = 1.0
+            return [(float(eps), u)]
+        a, b = build(w[0]), build(w[1])
+        inv = lambda p: [(d, -u) for d, u in reversed(p)]  # noqa: E731
+        return a + b + inv(a) + inv(b)
+
+    return build(w)

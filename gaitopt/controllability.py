@@ -1,0 +1,321 @@
+"""Gait and total controllability verdicts (paper Theorem 2.8 and Corollary 2.9).
+
+At a shape ``s*`` the group parts of the brackets of depth >= 2 must span se(2)
+(condition 2.7, ``h_2 + h_3 + ... = se(2)``). Ranks are decided on dimensionless
+vectors ``(vx / l, vy / l, omega)``, ``l`` the swimmer's length scale, each bracket
+normalised to unit length, so that the verdict does not depend on units: the rank is
+the number of singular values above ``rtol`` times the largest.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any, Callable, Mapping, Sequence
+
+import numpy as np
+
+from . import lie
+from .body import Swimmer
+from .errors import InputError
+
+DEFAULT_RTOL = 1e-8
+# A bracket smaller than this fraction of the largest one is rounding noise of an exact zero
+# (e.g. [Z_b+, Z_b-] of the growing model); it is left out before the columns are normalised.
+_ZERO_COLUMN = 1e-10
+_DIRECTION_NAMES = ("x-translation", "y-translation", "rotation")
+
+
+@dataclass(frozen=True)
+class BracketValue:
+    """One bracket of the report: its word (shape names), label, depth and value ``(vx, vy, omega)``."""
+
+    word: Any
+    label: str
+    depth: int
+    value: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class ControllabilityReport:
+    """Result of :func:`controllability`.
+
+    Attributes
+    ----------
+    brackets
+        Brackets of the Hall basis by depth (2, 3, ...) up to the depth examined.
+    rank
+        Dimension of the span of all brackets of depth >= 2 (3 = all of se(2)).
+    minimal_depth
+        Smallest depth at which the span reaches se(2), ``None`` if it never does.
+    singular_values
+        Relative singular values (largest = 1) of the normalised bracket matrix.
+    tolerance
+        The relative tolerance ``rtol`` of the rank decision.
+    margin
+        Smallest relative singular value of the span over ``tolerance`` (> 1: full rank,
+        and by how much); 0 when the span is not full.
+    missing_directions
+        Unit body-frame directions ``(vx, vy, omega)`` that the brackets do not reach.
+    """
+
+    model: str
+    shape: tuple[float, ...]
+    shape_names: tuple[str, ...]
+    drag: tuple[float, float]
+    brackets: Mapping[int, tuple[BracketValue, ...]]
+    rank: int
+    minimal_depth: int | None
+    max_depth: int
+    singular_values: tuple[float, ...]
+    tolerance: float
+    margin: float
+    gait_controllable: bool
+    total_controllable: bool
+    missing_directions: tuple[tuple[float, float, float], ...]
+    explanation: str = field(repr=False)
+
+    def __str__(self) -> str:
+        lines = [
+            f"model {self.model} at s = ({', '.join(f'{n}={v:.6g}' for n, v in zip(self.shape_names, self.shape))}),"
+            f" C_par = {self.drag[0]:g}, C_perp = {self.drag[1]:g}",
+        ]
+        for d, items in self.brackets.items():
+            for b in items:
+                v = ", ".join(f"{c:+.7f}" for c in b.value)
+                lines.append(f"  depth {d}  {b.label:<40s} ({v})")
+        sv = ", ".join(f"{x:.3g}" for x in self.singular_values)
+        lines.append(f"  rank {self.rank} (relative singular values {sv}; tolerance {self.tolerance:g})")
+        lines.append(f"  gait controllable: {self.gait_controllable}; total controllable: {self.total_controllable}")
+        lines.append("")
+        lines.append(self.explanation)
+        return "\n".join(lines)
+
+
+def _rank_analysis(matrix: np.ndarray, scale: float, rtol: float) -> tuple[int, np.ndarray, np.ndarray]:
+    """Rank, relative singular values and the left singular vectors (physical units) of a 3 x m matrix."""
+    if matrix.size == 0:
+        return 0, np.zeros(0), np.eye(3)
+    D = np.diag([1 / scale, 1 / scale, 1.0])
+    X = D @ matrix
+    norms = np.linalg.norm(X, axis=0)
+    if norms.max() == 0:
+        return 0, np.zeros(min(3, X.shape[1])), np.eye(3)
+    keep = norms > _ZERO_COLUMN * norms.max()
+    X = X[:, keep] / norms[keep]
+    U, sv, _ = np.linalg.svd(X)
+    rel = sv / sv[0]
+    rank = int(np.sum(rel > rtol))
+    return rank, rel, U
+
+
+def controllability(
+    swimmer: Swimmer,
+    at: Sequence[float] | None = None,
+    max_depth: int = 4,
+    *,
+    rtol: float = DEFAULT_RTOL,
+    check_bounds: bool = True,
+) -> ControllabilityReport:
+    """Gait and total controllability of ``swimmer`` at shape ``at`` (default: its reference shape).
+
+    Brackets of the Hall basis are added depth by depth, from 2 to ``max_depth``,
+    stopping at the first depth whose span is all of se(2).
+
+    Parameters
+    ----------
+    swimmer
+        The model.
+    at
+        Shape ``s*``; the model's reference shape when ``None``.
+    max_depth
+        Deepest brackets to try (2..6).
+    rtol
+        Relative tolerance of the rank decision.
+
+    Returns
+    -------
+    ControllabilityReport
+    """
+    if isinstance(max_depth, bool) or not isinstance(max_depth, (int, np.integer)) or not 2 <= max_depth <= lie.MAX_DEPTH:
+        raise InputError(f"max_depth must be an integer in 2..{lie.MAX_DEPTH}, got {max_depth!r}")
+    if not (isinstance(rtol, (int, float)) and 0 < rtol < 1):
+        raise InputError(f"rtol must be a number in (0, 1), got {rtol!r}")
+    s = swimmer.reference_shape if at is None else swimmer.validate_shape(at, check_bounds=check_bounds, name="at")
+    basis = [w for w in lie.hall_basis(swimmer.n_shape, int(max_depth)) if lie.depth(w) >= 2]
+    by_depth: dict[int, tuple[BracketValue, ...]] = {}
+    columns: list[np.ndarray] = []
+    rank, rel, U = 0, np.zeros(0), np.eye(3)
+    minimal = None
+    examined = 1
+    for d in range(2, int(max_depth) + 1):
+        words = [w for w in basis if lie.depth(w) == d]
+        examined = d
+        if words:
+            vals = np.asarray(lie.bracket_function(swimmer, words)(s))
+            by_depth[d] = tuple(
+                BracketValue(lie.word_names(swimmer, w), lie.word_label(swimmer, w), d, tuple(float(x) for x in vals[:, k]))
+                for k, w in enumerate(words)
+            )
+            columns.extend(vals[:, k] for k in range(len(words)))
+        rank, rel, U = _rank_analysis(np.column_stack(columns) if columns else np.zeros((3, 0)), swimmer.length_scale, rtol)
+        if rank == 3:
+            minimal = d
+            break
+    missing = [tuple(float(round(c, 12)) + 0.0 for c in v) for v in _missing_basis(U[:, rank:], swimmer.length_scale)]
+    gait = rank == 3
+    # F is the identity for every gaitopt model, so rank F = n and Corollary 2.9 applies.
+    total = gait
+    margin = float(rel[2] / rtol) if rank == 3 else 0.0
+    report = ControllabilityReport(
+        model=swimmer.name,
+        shape=tuple(float(x) for x in s),
+        shape_names=swimmer.shape_names,
+        drag=(swimmer.c_par, swimmer.c_perp),
+        brackets=MappingProxyType(by_depth),
+        rank=rank,
+        minimal_depth=minimal,
+        max_depth=examined,
+        singular_values=tuple(float(x) for x in rel),
+        tolerance=float(rtol),
+        margin=margin,
+        gait_controllable=gait,
+        total_controllable=total,
+        missing_directions=tuple(missing),
+        explanation="",
+    )
+    object.__setattr__(report, "explanation", _explain(report, swimmer))
+    return report
+
+
+def _missing_basis(U: np.ndarray, scale: float) -> list[np.ndarray]:
+    """Unit physical directions spanning the unreached subspace; coordinate axes when they span it."""
+    k = U.shape[1]
+    if k == 0:
+        return []
+    P = U @ U.T  # projector onto the unreached subspace (scaled coordinates; axes are preserved)
+    axes = [np.eye(3)[j] for j in range(3) if np.linalg.norm(P[:, j]) > 1 - 1e-9]
+    if len(axes) == k:
+        return axes
+    out = []
+    for j in range(k):
+        v = np.diag([scale, scale, 1.0]) @ U[:, j]
+        v = v / np.linalg.norm(v)
+        out.append(v * np.sign(v[np.argmax(np.abs(v))]))
+    return out
+
+
+def _describe(direction: tuple[float, float, float]) -> str:
+    k = int(np.argmax(np.abs(direction)))
+    if abs(abs(direction[k]) - 1) < 1e-9:
+        return _DIRECTION_NAMES[k]
+    return "(" + ", ".join(f"{c:+.3f}" for c in direction) + ")"
+
+
+def _explain(r: ControllabilityReport, swimmer: Swimmer) -> str:
+    where = f"The {r.model} swimmer at its shape ({', '.join(f'{v:.4g}' for v in r.shape)})"
+    if r.gait_controllable:
+        depth_text = "its depth-2 brackets already span" if r.minimal_depth == 2 else f"its brackets up to depth {r.minimal_depth} span"
+        reason = ""
+        if r.minimal_depth and r.minimal_depth > 2:
+            d2 = r.brackets.get(2, ())
+            reason = (
+                f" Depth 2 is not enough: with {swimmer.n_shape} shape variables there "
+                f"{'is only one bracket' if len(d2) == 1 else 'are only ' + str(len(d2)) + ' brackets'} of depth 2"
+                f"{' and they are linearly dependent' if len(d2) >= 3 else ''}."
+            )
+        return (
+            f"{where} is gait controllable: {depth_text} all of se(2) (smallest relative singular value "
+            f"{r.singular_values[2]:.3g}, {r.margin:.3g} times the tolerance {r.tolerance:g}).{reason} "
+            "Small periodic loops of shape can therefore displace it in every direction, and "
+            "concatenated loops reach any pose while returning to the same shape (Theorem 2.8). "
+            f"Its shape rates are controlled directly (F = I, rank {swimmer.n_shape}), so it is also "
+            "totally controllable (Corollary 2.9)."
+        )
+    miss = ", ".join(_describe(d) for d in r.missing_directions)
+    extra = ""
+    if swimmer.n_shape == 1:
+        extra = (
+            " With a single shape variable every periodic shape path is reciprocal and the only "
+            "bracket, [Z, Z], vanishes: this is Purcell's scallop theorem."
+        )
+    return (
+        f"{where} is not gait controllable: the brackets up to depth {r.max_depth} span only a "
+        f"{r.rank}-dimensional subspace of se(2). Periodic gaits cannot produce net motion along: "
+        f"{miss}.{extra} gaitopt will not plan gaits for it."
+    )
+
+
+@dataclass(frozen=True)
+class ControllabilityScan:
+    """Verdicts over a grid of drag ratios (rows) and shapes (columns)."""
+
+    model: str
+    drag_ratios: tuple[float, ...]
+    shapes: tuple[tuple[float, ...], ...]
+    rank: np.ndarray
+    minimal_depth: np.ndarray
+    margin: np.ndarray
+    gait_controllable: np.ndarray
+    total_controllable: np.ndarray
+    reports: tuple[tuple[ControllabilityReport, ...], ...] = field(repr=False)
+
+    @property
+    def all_gait_controllable(self) -> bool:
+        """Whether every grid point is gait controllable."""
+        return bool(np.all(self.gait_controllable))
+
+
+def controllability_scan(
+    model: str | Callable[..., Swimmer],
+    *,
+    drag_ratios: Sequence[float] | None = None,
+    shapes: Sequence[Sequence[float]] | None = None,
+    max_depth: int = 4,
+    rtol: float = DEFAULT_RTOL,
+    **parameters: Any,
+) -> ControllabilityScan:
+    """Controllability over a grid of drag ratios ``C_perp / C_par`` and shapes.
+
+    Parameters
+    ----------
+    model
+        A library model name or a factory ``f(**parameters) -> Swimmer``.
+    drag_ratios
+        Values of ``C_perp / C_par`` (``C_par`` taken from ``parameters``, default 1).
+        Default: the model's own drag only.
+    shapes
+        Shapes to test; default the reference shape.
+    parameters
+        Further model parameters.
+    """
+    from . import models
+
+    factory = (lambda **kw: models.create(model, **kw)) if isinstance(model, str) else model
+    c_par = float(parameters.pop("c_par", 1.0))
+    base = factory(c_par=c_par, **parameters)
+    ratios = (base.c_perp / base.c_par,) if drag_ratios is None else tuple(float(r) for r in drag_ratios)
+    if not ratios or any(not np.isfinite(r) or r <= 0 for r in ratios):
+        raise InputError(f"drag_ratios must be positive finite numbers, got {drag_ratios!r}")
+    grid_shapes = (tuple(base.reference_shape),) if shapes is None else tuple(tuple(float(v) for v in s) for s in shapes)
+    if not grid_shapes:
+        raise InputError("shapes must not be empty")
+    for sh in grid_shapes:
+        base.validate_shape(sh, name="shapes entry")
+    reports = []
+    for r in ratios:
+        sw = factory(c_par=c_par, c_perp=r * c_par, **{k: v for k, v in parameters.items() if k != "c_perp"})
+        reports.append(tuple(controllability(sw, at=sh, max_depth=max_depth, rtol=rtol) for sh in grid_shapes))
+    def grid(f: Callable[[ControllabilityReport], Any], dtype: Any) -> np.ndarray:
+        return np.array([[f(rep) for rep in row] for row in reports], dtype=dtype)
+    return ControllabilityScan(
+        model=base.name,
+        drag_ratios=ratios,
+        shapes=grid_shapes,
+        rank=grid(lambda r: r.rank, int),
+        minimal_depth=grid(lambda r: -1 if r.minimal_depth is None else r.minimal_depth, int),
+        margin=grid(lambda r: r.margin, float),
+        gait_controllable=grid(lambda r: r.gait_controllable, bool),
+        total_controllable=grid(lambda r: r.total_controllable, bool),
+        reports=tuple(reports),
+    )
