@@ -171,6 +171,8 @@ class Swimmer:
         M = W + ca.mtimes(V.T, A)  # W - V^T R^{-1} V, the Schur complement: power with xi eliminated
         s = self.shape_symbol
         self.resistance_function = ca.Function("resistance", [s], [R, V], ["s"], ["R", "V"])
+        # R, V and W = int (dp/ds)^T K (dp/ds) dl: the power is [xi; u]^T [[R, V], [V^T, W]] [xi; u]
+        self.rft_function = ca.Function("rft", [s], [R, V, W], ["s"], ["R", "V", "W"])
         self.connection_function = ca.Function("connection", [s], [A], ["s"], ["A"])
         self.metric_function = ca.Function("metric", [s], [M], ["s"], ["M"])
         self.connection_expression = A
@@ -280,6 +282,13 @@ class Swimmer:
     def connection(self, s: Any, *, check_bounds: bool = True) -> np.ndarray:
         """Local connection A(s) (3 x n): body velocity ``xi = A(s) u``."""
         return np.asarray(self.connection_function(self.validate_shape(s, check_bounds=check_bounds)))
+
+    def connections(self, shapes: Any) -> np.ndarray:
+        """A(s) at many shapes at once (no bounds check): ``shapes`` (m, n) -> (m, 3, n)."""
+        S = np.atleast_2d(np.asarray(shapes, dtype=float))
+        m = S.shape[0]
+        out = np.asarray(self.connection_function.map(m)(S.T))  # 3 x (n m), block c = A(s_c)
+        return out.T.reshape(m, self.n_shape, 3).transpose(0, 2, 1)
 
     def metric(self, s: Any, *, check_bounds: bool = True) -> np.ndarray:
         """Dissipation metric M(s) (n x n): power ``P = u^T M(s) u``."""

@@ -1,0 +1,175 @@
+"""Initial loops for the gait NLP, derived from the bracket analysis.
+
+A small loop in the plane of shape variables (i, j) enclosing signed area ``a`` moves the
+swimmer by ``a [Z_i, Z_j]`` to leading order (eq. 2.10), and a figure-eight loop by a
+depth-3 bracket. Candidate loops are therefore:
+
+* planar circles in every pair (i, j), on either side of the start shape and in both
+  orientations;
+* for three shape variables, the single ellipse whose projected areas solve the
+  least-squares fit of the depth-2 brackets to the target (a bivector in R^3 is always a
+  single plane, so one ellipse realises it);
+* for two shape variables, figure-eights ``(sin 2phi, sin phi)`` and ``(sin phi, sin 2phi)``,
+  which generate the depth-3 words.
+
+Each candidate is ranked by how well its bracket prediction, checked by a cheap Lie-group
+simulation, points at the target, then scaled so that its displacement matches the
+target's size while staying inside the bounds.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from itertools import combinations
+
+import numpy as np
+
+from . import lie, se2
+from .problem import PlanningProblem
+
+_STEPS = 96  # Lie-group midpoint steps of the cheap simulation (a guess needs ~1e-3 accuracy)
+_MAX_RADIUS = 0.45  # in units of the room to the nearest bound; 0.5 touches it
+
+
+@dataclass(frozen=True)
+class Loop:
+    """A closed shape loop ``s(phi) = s0 + r * sum_k (a_k (cos k phi - 1) + b_k sin k phi)``."""
+
+    label: str
+    a: np.ndarray  # (2, n): harmonics 1 and 2, cosine part
+    b: np.ndarray  # (2, n): sine part
+    radius: float = 1.0
+
+    def shape(self, s0: np.ndarray, phi: np.ndarray) -> np.ndarray:
+        phi = np.asarray(phi, float)[:, None]
+        out = np.repeat(s0[None, :], phi.shape[0], axis=0).astype(float)
+        for k in (1, 2):
+            out += self.radius * (self.a[k - 1] * (np.cos(k * phi) - 1) + self.b[k - 1] * np.sin(k * phi))
+        return out
+
+    def rate(self, phi: np.ndarray) -> np.ndarray:
+        phi = np.asarray(phi, float)[:, None]
+        out = 0.0
+        for k in (1, 2):
+            out = out + self.radius * k * (-self.a[k - 1] * np.sin(k * phi) + self.b[k - 1] * np.cos(k * phi))
+        return out
+
+    def scaled(self, radius: float) -> "Loop":
+        return Loop(self.label, self.a, self.b, float(radius))
+
+
+def _room(pb: PlanningProblem, s0: np.ndarray) -> np.ndarray:
+    room = np.minimum(s0 - pb.lower, pb.upper - s0)
+    span = pb.upper - pb.lower
+    return np.maximum(room, 0.05 * span)  # a start on a bound still gets a usable loop
+
+
+def candidate_loops(pb: PlanningProblem, s0: np.ndarray, direction: np.ndarray) -> list[Loop]:
+    """All candidate loops (unit radius) for moving along ``direction`` (normalised se(2))."""
+    sw, n = pb.swimmer, pb.swimmer.n_shape
+    rho = _room(pb, s0)
+    E = np.eye(n)
+    loops = []
+    for i, j in combinations(range(n), 2):
+        for side in (1.0, -1.0):
+            for orient in (1.0, -1.0):
+                a = np.zeros((2, n))
+                b = np.zeros((2, n))
+                a[0] = side * rho[i] * E[i]
+                b[0] = orient * rho[j] * E[j]
+                name = f"circle({sw.shape_names[i]}, {sw.shape_names[j]}, {'+' if side * orient > 0 else '-'}, side {'+' if side < 0 else '-'})"
+                loops.append(Loop(name, a, b))
+        if n == 2:
+            for orient in (1.0, -1.0):
+                for first in (i, j):
+                    second = j if first == i else i
+                    a = np.zeros((2, n))
+                    b = np.zeros((2, n))
+                    b[1] = orient * 0.5 * rho[first] * E[first]
+                    b[0] = rho[second] * E[second]
+                    loops.append(Loop(f"eight({sw.shape_names[first]} twice, {'+' if orient > 0 else '-'})", a, b))
+    if n == 3:
+        ellipse = _bivector_ellipse(pb, s0, rho, direction)
+        if ellipse is not None:
+            loops.append(ellipse)
+    return loops
+
+
+def _bivector_ellipse(pb: PlanningProblem, s0: np.ndarray, rho: np.ndarray, direction: np.ndarray) -> Loop | None:
+    """The ellipse whose (scaled) projected areas best produce ``direction`` through depth-2 brackets."""
+    sw = pb.swimmer
+    pairs = list(combinations(range(3), 2))
+    scale = np.array([1 / sw.length_scale, 1 / sw.length_scale, 1.0])
+    Bm = np.asarray(lie.bracket_function(sw, pairs)(s0)) * scale[:, None]
+    Bm = Bm * np.array([rho[i] * rho[j] for i, j in pairs])[None, :]  # per unit scaled area
+    c, *_ = np.linalg.lstsq(Bm, direction, rcond=None)
+    if not np.all(np.isfinite(c)) or np.linalg.norm(c) == 0:
+        return None
+    w = np.array([c[2], -c[1], c[0]])  # Hodge dual of the bivector (c01, c02, c12)
+    a = np.cross(w, [1.0, 0.0, 0.0] if abs(w[0]) < 0.9 * np.linalg.norm(w) else [0.0, 1.0, 0.0])
+    a = a / np.linalg.norm(a) * np.sqrt(np.linalg.norm(w))
+    bvec = np.cross(w, a) / np.dot(a, a)  # a x b = w
+    ax = np.zeros((2, 3))
+    bx = np.zeros((2, 3))
+    ax[0], bx[0] = a * rho, bvec * rho
+    peak = np.max(np.abs(np.concatenate([2 * a, bvec])))  # extent in units of rho
+    return Loop("ellipse(least-squares areas)", ax / peak, bx / peak)
+
+
+def displacement(pb: PlanningProblem, s0: np.ndarray, loop: Loop) -> np.ndarray:
+    """Pose after one traversal, by a Lie-group midpoint rule (for ranking and scaling only)."""
+    sw = pb.swimmer
+    phi = (np.arange(_STEPS) + 0.5) * (2 * np.pi / _STEPS)
+    shapes = loop.shape(s0, phi)
+    A = sw.connections(shapes)
+    xi = np.einsum("skn,sn->sk", A, loop.rate(phi)) * (2 * np.pi / _STEPS)
+    g = np.zeros(3)
+    for step in xi:
+        g = se2.compose(g, se2.exp(step))
+    return g
+
+
+def _normalised(pb: PlanningProblem, v: np.ndarray) -> np.ndarray:
+    ell = pb.swimmer.length_scale
+    return np.asarray(v, float) * np.array([1 / ell, 1 / ell, 1.0])
+
+
+def ranked_loops(pb: PlanningProblem, s0: np.ndarray, g_c: np.ndarray, count: int) -> list[Loop]:
+    """The ``count`` best candidate loops for cycle displacement ``g_c``, scaled to it."""
+    target = _normalised(pb, se2.log(g_c))
+    size = np.linalg.norm(target)
+    direction = target / size if size > 0 else np.array([1.0, 0.0, 0.0])
+    r0 = 0.2
+    scored = []
+    for loop in candidate_loops(pb, s0, direction):
+        d1 = _normalised(pb, se2.log(displacement(pb, s0, loop.scaled(r0))))
+        n1 = np.linalg.norm(d1)
+        if n1 < 1e-14:
+            continue
+        scored.append((float(d1 @ direction / n1), loop, n1))
+    scored.sort(key=lambda t: -t[0])
+    out = []
+    for score, loop, n1 in scored[: max(count, 1)]:
+        d2 = _normalised(pb, se2.log(displacement(pb, s0, loop.scaled(r0 / 2))))
+        n2 = max(np.linalg.norm(d2), 1e-300)
+        order = float(np.clip(np.log2(n1 / n2), 1.5, 3.5))
+        radius = r0 * (size / n1) ** (1 / order) if size > 0 else r0
+        out.append(loop.scaled(float(min(radius, _MAX_RADIUS))))
+    return out[:count]
+
+
+def loop_nodes(pb: PlanningProblem, s0: np.ndarray, loop: Loop, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Shapes and poses of ``loop`` at normalised times ``tau`` (any shape array), for the NLP guess."""
+    flat = np.asarray(tau, float).ravel()
+    shapes = np.clip(loop.shape(s0, 2 * np.pi * flat), pb.lower, pb.upper)
+    grid = np.linspace(0.0, 1.0, _STEPS + 1)
+    mids = (grid[:-1] + grid[1:]) / 2
+    sw = pb.swimmer
+    A = sw.connections(loop.shape(s0, 2 * np.pi * mids))
+    xi = np.einsum("skn,sn->sk", A, loop.rate(2 * np.pi * mids)) * (2 * np.pi / _STEPS)
+    poses = [np.zeros(3)]
+    for step in xi:
+        poses.append(se2.compose(poses[-1], se2.exp(step)))
+    P = np.array(poses)
+    pose_at = np.column_stack([np.interp(flat, grid, P[:, k]) for k in range(3)])
+    return shapes.reshape(*np.shape(tau), -1), pose_at.reshape(*np.shape(tau), 3)

@@ -1,0 +1,416 @@
+"""Plan energy-optimal periodic gaits: build the NLP once, solve it for many targets.
+
+>>> planner = Planner(models.stretching(), cycles=1, duration=1.0)   # doctest: +SKIP
+>>> gait = planner.solve((0.05, 0.0, 0.0))                           # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, replace
+from typing import Any, Callable, Mapping, Sequence
+
+import casadi as ca
+import numpy as np
+
+from . import guesses
+from .body import Swimmer
+from .collocation import SCHEMES, Scheme
+from .controllability import controllability
+from .errors import InputError, PlanningError, UncontrollableError
+from .gait import Gait, Status
+from .problem import Objective, PlanningProblem, Start, cycle_displacement, make_problem, validate_target
+from .transcription import Transcription
+from .verification import DEFAULT_TOLERANCE, verify
+
+_IPOPT_DEFAULTS: dict[str, Any] = {
+    "tol": 1e-10,
+    "constr_viol_tol": 1e-10,
+    "acceptable_tol": 1e-7,
+    "acceptable_constr_viol_tol": 1e-9,
+    "max_iter": 300,
+    "print_level": 0,
+    "sb": "yes",
+    "mu_strategy": "adaptive",
+}
+# Warm start from a previous primal-dual solution: start close to the central path.
+_WARM: dict[str, Any] = {
+    "warm_start_init_point": "yes",
+    "mu_init": 1e-6,
+    "warm_start_bound_push": 1e-9,
+    "warm_start_bound_frac": 1e-9,
+    "warm_start_slack_bound_push": 1e-9,
+    "warm_start_slack_bound_frac": 1e-9,
+    "warm_start_mult_bound_push": 1e-9,
+}
+_CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+ProgressCallback = Callable[[int, float, float], None]
+
+
+class _Progress(ca.Callback):
+    """IPOPT iteration callback: reports (iteration, objective, constraint violation)."""
+
+    def __init__(self, nx: int, ng: int, np_: int, lbg: np.ndarray, ubg: np.ndarray, report: ProgressCallback) -> None:
+        ca.Callback.__init__(self)
+        self.nx, self.ng, self.np_ = nx, ng, np_
+        self.lbg, self.ubg, self.report = lbg, ubg, report
+        self.iteration = 0
+        self.construct("progress", {})
+
+    def get_n_in(self) -> int:
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self) -> int:
+        return 1
+
+    def get_name_in(self, i: int) -> str:
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i: int) -> str:
+        return "ret"
+
+    def get_sparsity_in(self, i: int) -> ca.Sparsity:
+        name = ca.nlpsol_out(i)
+        size = {"f": 1, "x": self.nx, "lam_x": self.nx, "g": self.ng, "lam_g": self.ng, "p": self.np_, "lam_p": self.np_}[name]
+        return ca.Sparsity.dense(size, 1)
+
+    def eval(self, arg: Sequence[Any]) -> list[Any]:
+        g = np.asarray(arg[ca.nlpsol_out().index("g")]).ravel()
+        viol = float(np.max(np.maximum(self.lbg - g, 0) + np.maximum(g - self.ubg, 0), initial=0.0))
+        self.report(self.iteration, float(arg[ca.nlpsol_out().index("f")]), viol)
+        self.iteration += 1
+        return [0]
+
+
+def print_progress(iteration: int, objective: float, violation: float) -> None:
+    """Default progress reporter: one line per IPOPT iteration."""
+    print(f"  iter {iteration:4d}  objective {objective:.6e}  infeasibility {violation:.2e}", flush=True)
+
+
+@dataclass
+class _Attempt:
+    label: str
+    x: np.ndarray
+    lam_x: np.ndarray
+    lam_g: np.ndarray
+    objective: float
+    status: str
+    iterations: int
+    violation: float
+    solve_time: float
+
+    @property
+    def converged(self) -> bool:
+        return self.status in _CONVERGED
+
+
+class Planner:
+    """A gait planner: the NLP of one problem, built once, solved for many targets.
+
+    Parameters
+    ----------
+    swimmer
+        The model.
+    cycles
+        Number K >= 1 of repetitions of the gait; each cycle displaces by
+        ``g_c = exp(log(g*) / K)``.
+    duration
+        Cycle duration T, or a range ``(T_min, T_max)`` to let the optimiser choose it.
+    objective
+        ``"energy"`` (dissipation, the default), ``"effort"`` (``int |u|^2 dt``) or ``"time"``.
+    intervals, degree, scheme
+        Collocation mesh: N intervals, Legendre or Radau points of degree d.
+    start
+        Start shape ``s0 = s(0) = s(T)``; ``None`` for the reference shape, ``"free"`` to
+        let the optimiser choose it within the bounds.
+    lower, upper
+        Shape bounds (default: the model's), enforced along the whole dense trajectory.
+    max_rate
+        Bound on ``|u_i|``: a number for all, a sequence per variable (``None`` = unbounded),
+        or ``None`` for the model's default (the growing model bounds its growth rate).
+    null_effort
+        Where the dissipation metric is singular (growing links), the weight of the effort
+        term added along its null directions: ``None`` for ``1e-3 lambda_max(M(s0))``, or
+        ``0`` to rely on rate bounds alone. The result's ``stats["regularization"]`` says which.
+    starts
+        Number of initial loops solved from (the best verified gait is returned).
+    solver_options
+        Extra IPOPT options (e.g. ``{"max_iter": 1000}``).
+    progress
+        ``True`` prints every IPOPT iteration; a callable ``f(iteration, objective,
+        infeasibility)`` receives them.
+    check_controllability
+        Refuse (``UncontrollableError``) a model that is not gait controllable at the start shape.
+    verify_tolerance
+        Largest accepted verified pose error, loop closure and collocation disagreement.
+    refine
+        How many times a converged gait that fails verification is re-solved on a mesh of
+        twice the intervals, warm-started from it (0 disables). Gaits that ride a bound
+        have kinks inside intervals and may need it.
+    """
+
+    def __init__(
+        self,
+        swimmer: Swimmer,
+        *,
+        cycles: int = 1,
+        duration: float | Sequence[float] = 1.0,
+        objective: Objective = "energy",
+        intervals: int = 40,
+        degree: int = 3,
+        scheme: Scheme = "legendre",
+        start: Start = None,
+        lower: Sequence[float] | None = None,
+        upper: Sequence[float] | None = None,
+        max_rate: float | Sequence[float | None] | None = None,
+        null_effort: float | None = None,
+        starts: int = 4,
+        solver_options: Mapping[str, Any] | None = None,
+        progress: bool | ProgressCallback = False,
+        check_controllability: bool = True,
+        verify_tolerance: float = DEFAULT_TOLERANCE,
+        refine: int = 2,
+    ) -> None:
+        t0 = time.perf_counter()
+        problem = make_problem(
+            swimmer, cycles=cycles, duration=duration, objective=objective, start=start, lower=lower, upper=upper,
+            max_rate=max_rate, null_effort=null_effort,
+        )
+        for name, value, lo in (("intervals", intervals, 1), ("degree", degree, 1), ("starts", starts, 1), ("refine", refine, 0)):
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < lo:
+                raise InputError(f"{name} must be an integer >= {lo}, got {value!r}")
+        if degree > 9:
+            raise InputError(f"degree must be at most 9, got {degree}")
+        if scheme not in SCHEMES:
+            raise InputError(f"unknown scheme {scheme!r}; accepted: {', '.join(SCHEMES)}")
+        if not (isinstance(verify_tolerance, (int, float)) and verify_tolerance > 0):
+            raise InputError(f"verify_tolerance must be a positive number, got {verify_tolerance!r}")
+        options = dict(_IPOPT_DEFAULTS)
+        if solver_options is not None:
+            if not isinstance(solver_options, Mapping):
+                raise InputError(f"solver_options must be a mapping of IPOPT options, got {solver_options!r}")
+            options.update(solver_options)
+        if check_controllability:
+            report = controllability(swimmer, at=problem.nominal_start, check_bounds=False)
+            if not report.gait_controllable:
+                raise UncontrollableError(
+                    f"{swimmer.name} is not gait controllable at s0 = {tuple(round(float(v), 6) for v in problem.nominal_start)}: "
+                    f"{report.explanation} (pass check_controllability=False to try anyway)"
+                )
+        self.problem: PlanningProblem = problem
+        self.intervals, self.degree, self.scheme = int(intervals), int(degree), scheme
+        self.starts = int(starts)
+        self.verify_tolerance = float(verify_tolerance)
+        self.refine = int(refine)
+        self._settings = dict(
+            cycles=cycles, duration=duration, objective=objective, degree=degree, scheme=scheme, start=start,
+            lower=lower, upper=upper, max_rate=max_rate, null_effort=null_effort, solver_options=solver_options, progress=progress,
+            check_controllability=False, verify_tolerance=verify_tolerance,
+        )
+        self._refined: Planner | None = None
+        self.transcription = Transcription(problem, self.intervals, self.degree, scheme)
+        tr = self.transcription
+        self._options = options
+        self._hessian = tr.hessian_function()
+        self._jacobian = tr.jacobian_function()
+        self._progress = None
+        if progress:
+            report_fn = print_progress if progress is True else progress
+            self._progress = _Progress(tr.layout.n_x, tr.lbg.size, tr.layout.n_p, tr.lbg, tr.ubg, report_fn)
+        self._solver = self._make_solver(warm=False)
+        self._warm_solver: ca.Function | None = None
+        self._last: _Attempt | None = None
+        self.build_time = time.perf_counter() - t0
+
+    # ------------------------------------------------------------------ solvers
+    def _make_solver(self, warm: bool) -> ca.Function:
+        opts = dict(self._options)
+        if warm:
+            opts.update({k: v for k, v in _WARM.items() if k not in self._options})
+        nlp_opts: dict[str, Any] = {"ipopt": opts, "print_time": False, "error_on_fail": False}
+        nlp_opts["jac_g"] = self._jacobian
+        if self._hessian is not None:
+            nlp_opts["hess_lag"] = self._hessian
+        if self._progress is not None:
+            nlp_opts["iteration_callback"] = self._progress
+        return ca.nlpsol("gait", "ipopt", self.transcription.nlp, nlp_opts)
+
+    def _run(self, solver: ca.Function, label: str, x0: np.ndarray, p: np.ndarray, lam_x: Any = 0, lam_g: Any = 0) -> _Attempt:
+        tr = self.transcription
+        if self._progress is not None:
+            self._progress.iteration = 0
+        t = time.perf_counter()
+        out = solver(x0=x0, p=p, lbx=tr.lbx, ubx=tr.ubx, lbg=tr.lbg, ubg=tr.ubg, lam_x0=lam_x, lam_g0=lam_g)
+        elapsed = time.perf_counter() - t
+        st = solver.stats()
+        g = np.asarray(out["g"]).ravel()
+        viol = float(np.max(np.maximum(tr.lbg - g, 0) + np.maximum(g - tr.ubg, 0), initial=0.0))
+        return _Attempt(
+            label,
+            np.asarray(out["x"]).ravel(),
+            np.asarray(out["lam_x"]).ravel(),
+            np.asarray(out["lam_g"]).ravel(),
+            float(out["f"]),
+            str(st.get("return_status", "unknown")),
+            int(st.get("iter_count", -1)),
+            viol,
+            elapsed,
+        )
+
+    # ------------------------------------------------------------------ guesses
+    def _guess_from_loop(self, loop: guesses.Loop, s0: np.ndarray) -> np.ndarray:
+        tr = self.transcription
+        shapes, poses = guesses.loop_nodes(self.problem, s0, loop, tr.node_times())
+        return tr.pack(shapes, poses, self.problem.nominal_duration, s0)
+
+    def _guess_from_gait(self, gait: Gait) -> np.ndarray:
+        tr = self.transcription
+        tau = tr.node_times()
+        shapes, _, poses = gait.sample(tau.ravel() * gait.duration)
+        n = self.problem.swimmer.n_shape
+        shapes = np.clip(shapes, self.problem.lower, self.problem.upper)
+        T = float(np.clip(gait.duration, *self.problem.duration)) if self.problem.free_duration else self.problem.nominal_duration
+        return tr.pack(shapes.reshape(*tau.shape, n), poses.reshape(*tau.shape, 3), T, gait.start_shape)
+
+    # ------------------------------------------------------------------ solve
+    def solve(self, target: Sequence[float], *, initial_guess: Gait | None = None, throw: bool = True, starts: int | None = None) -> Gait:
+        """Plan a gait to ``target = (x, y, theta)`` (relative to the start pose).
+
+        With no ``initial_guess``, the first start is the previous solution of this
+        planner (warm-started from its primal and dual values) when there is one, and the
+        others are loops from the bracket analysis. The cheapest verified gait is returned.
+
+        Raises
+        ------
+        InputError
+            A target that is not 3 finite numbers.
+        PlanningError
+            No start converged, or no converged gait passed verification (unless ``throw=False``,
+            which returns the gait with a failed ``status`` instead).
+        """
+        g_star = validate_target(target)
+        if self._refined is not None and initial_guess is None:
+            return self._refined.solve(g_star, throw=throw, starts=starts)  # this mesh proved too coarse
+        count = self.starts if starts is None else starts
+        if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 1:
+            raise InputError(f"starts must be an integer >= 1, got {starts!r}")
+        if initial_guess is not None and not isinstance(initial_guess, Gait):
+            raise InputError(f"initial_guess must be a Gait, got {type(initial_guess).__name__}")
+        pb, tr = self.problem, self.transcription
+        g_c = cycle_displacement(g_star, pb.cycles)
+        p = tr.parameters(g_c)
+        t0 = time.perf_counter()
+        attempts: list[_Attempt] = []
+        if initial_guess is not None:
+            attempts.append(self._run(self._solver, "given gait", self._guess_from_gait(initial_guess), p))
+            count -= 1
+        elif self._last is not None and self._last.converged:
+            if self._warm_solver is None:
+                self._warm_solver = self._make_solver(warm=True)
+            last = self._last
+            attempts.append(self._run(self._warm_solver, "warm start", last.x, p, last.lam_x, last.lam_g))
+            count -= 1
+        if count > 0:
+            s0 = pb.nominal_start
+            for loop in guesses.ranked_loops(pb, s0, g_c, count):
+                attempts.append(self._run(self._solver, loop.label, self._guess_from_loop(loop, s0), p))
+        guess_and_solve = time.perf_counter() - t0
+        return self._select(attempts, g_star, throw, guess_and_solve)
+
+    def _gait(self, a: _Attempt, g_star: np.ndarray, status: Status, attempts: list[_Attempt], solve_time: float) -> Gait:
+        pb, tr = self.problem, self.transcription
+        shapes, poses, T, _ = tr.unpack(a.x)
+        energy, effort, _ = (float(v) for v in tr.costs(a.x, tr.parameters(cycle_displacement(g_star, pb.cycles))))
+        conv = [x for x in attempts if x.converged]
+        objectives = [x.objective for x in conv]
+        stats = {
+            "ipopt_status": a.status,
+            "constraint_violation": a.violation,
+            "start": a.label,
+            "starts": len(attempts),
+            "converged": len(conv),
+            "start_objectives": objectives,
+            "objective_spread": (max(objectives) - min(objectives)) / abs(min(objectives)) if len(objectives) > 1 and min(objectives) != 0 else 0.0,
+            "iterations_per_start": [x.iterations for x in attempts],
+            "regularization": pb.regularization.value,
+            "regularization_weight": pb.regularization_weight,
+            "max_rate": [None if not np.isfinite(r) else float(r) for r in pb.max_rate],
+            "lower": pb.lower.tolist(),
+            "upper": pb.upper.tolist(),
+            "free_start": pb.free_start,
+            "free_duration": pb.free_duration,
+        }
+        gait = Gait(
+            swimmer=pb.swimmer,
+            target=g_star,
+            cycles=pb.cycles,
+            duration=T,
+            objective=pb.objective,
+            status=status,
+            energy=energy * pb.cycles,
+            effort=effort * pb.cycles,
+            iterations=a.iterations,
+            build_time=self.build_time,
+            solve_time=solve_time,
+            intervals=self.intervals,
+            degree=self.degree,
+            scheme=self.scheme,
+            node_shapes=shapes,
+            node_poses=poses,
+            stats=stats,
+        )
+        return _with_verification(gait, verify(gait, tolerance=self.verify_tolerance))
+
+    def _select(self, attempts: list[_Attempt], g_star: np.ndarray, throw: bool, solve_time: float) -> Gait:
+        converged = sorted((a for a in attempts if a.converged), key=lambda a: a.objective)
+        failed_verification = None
+        for a in converged:
+            gait = self._gait(a, g_star, Status.OPTIMAL, attempts, solve_time)
+            if gait.verification.passed:
+                self._last = a
+                return gait
+            failed_verification = failed_verification or gait
+        if failed_verification is not None and self.refine > 0:
+            self._last = converged[0]  # still the best warm start on this mesh
+            if self._refined is None:
+                self._refined = Planner(
+                    self.problem.swimmer, intervals=2 * self.intervals, starts=1, refine=self.refine - 1, **self._settings
+                )
+            fine = self._refined.solve(g_star, initial_guess=failed_verification, throw=throw)
+            stats = dict(fine.stats, refined_from=self.intervals, starts=len(attempts) + fine.stats["starts"])
+            return replace(fine, stats=stats, solve_time=solve_time + fine.solve_time, build_time=self.build_time + fine.build_time)
+        if failed_verification is not None:
+            gait = _with_status(failed_verification, Status.VERIFICATION_FAILED)
+            v = gait.verification
+            if throw:
+                raise PlanningError(
+                    f"the gait converged but failed verification: pose error {v.pose_error_norm:.2e}, loop closure "
+                    f"{v.loop_closure:.2e}, collocation disagreement {v.collocation_error:.2e} (tolerance {v.tolerance:g}). "
+                    "Hint: use more intervals or a higher degree."
+                )
+            return gait
+        best = min(attempts, key=lambda a: a.violation)
+        gait = self._gait(best, g_star, Status.NOT_CONVERGED, attempts, solve_time)
+        if throw:
+            raise PlanningError(
+                f"IPOPT did not converge from any of {len(attempts)} starts (best: {best.status}, constraint violation "
+                f"{best.violation:.2e} after {best.iterations} iterations). Hint: the target may be out of reach; try more "
+                "cycles, a longer duration, wider bounds or rate bounds, or more intervals."
+            )
+        return gait
+
+
+def _with_verification(gait: Gait, verification: Any) -> Gait:
+    return replace(gait, verification=verification)
+
+
+def _with_status(gait: Gait, status: Status) -> Gait:
+    return replace(gait, status=status)
+
+
+def plan(swimmer: Swimmer, target: Sequence[float], *, initial_guess: Gait | None = None, throw: bool = True, **options: Any) -> Gait:
+    """Plan a gait in one call: ``Planner(swimmer, **options).solve(target, ...)``.
+
+    See :class:`Planner` for the options.
+    """
+    return Planner(swimmer, **options).solve(target, initial_guess=initial_guess, throw=throw)

@@ -1,0 +1,330 @@
+"""Direct collocation of a :class:`~gaitopt.problem.PlanningProblem` into an NLP.
+
+Time is normalised, ``t = T tau`` with ``tau`` in [0, 1], split into N equal intervals.
+On each interval the shape ``s`` and the pose ``g = (x, y, theta)`` are polynomials of
+degree d through their node values. The shape rate is the derivative of the shape
+polynomial, ``v = ds/dtau = T u``, so no separate control variable is needed, and the
+pose obeys ``dg/dtau = g xi``: a purely geometric equation, independent of ``T``.
+
+The body velocity ``xi`` (per unit tau) is a variable at each collocation point, tied to
+the shape rate by the RFT force balance ``R(s) xi + V(s) v = 0`` (paper eq. G07_2)
+instead of ``xi = -R^{-1} V v``: the balance is cheap to differentiate twice, while the
+symbolic inverse makes the Hessian of the Lagrangian several times more expensive.
+
+* Energy  ``E = int u^T M u dt = (1/T) int [xi; v]^T [[R, V], [V^T, W]] [xi; v] dtau``
+  (equal to ``v^T M v`` where the balance holds; Gauss quadrature on the collocation points);
+* effort  ``int |u|^2 dt = (1/T) int |v|^2 dtau``.
+
+Bounds are imposed on the Bernstein coefficients of each interval's polynomials, which
+by the convex-hull property bounds the *whole* dense trajectory, not only the nodes.
+
+One interval's equations are an SX Function, mapped over the N intervals; the NLP is an
+MX graph of that map, so building costs one interval's derivatives, not N. The Hessian
+of the Lagrangian is block diagonal over the intervals (the coupling constraints are
+linear), so it is supplied to IPOPT as the mapped SX Hessian of one interval's
+Lagrangian, scattered into a fixed sparsity: far cheaper than differentiating the map
+twice through the MX graph.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import casadi as ca
+import numpy as np
+
+from . import se2
+from .collocation import Basis, basis
+from .problem import PlanningProblem
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Where the NLP variables and parameters live."""
+
+    n: int
+    intervals: int
+    degree: int
+    n_nodes: int  # N (d + 1)
+    shape_slice: slice
+    pose_slice: slice
+    velocity_slice: slice  # body velocities xi at the N d collocation points
+    duration_index: int | None
+    start_slice: slice | None
+    n_x: int
+    n_p: int
+
+
+class Transcription:
+    """The NLP of one planning problem on one mesh.
+
+    Parameters ``p`` of the NLP: the cycle displacement ``g_c`` (3), then the start shape
+    (n, when fixed) and the duration (1, when fixed), so that one built NLP serves many
+    targets.
+    """
+
+    def __init__(self, problem: PlanningProblem, intervals: int, degree: int, scheme: str) -> None:
+        self.problem = problem
+        self.basis: Basis = basis(degree, scheme)
+        sw = problem.swimmer
+        n, N, d = sw.n_shape, intervals, degree
+        nn = N * (d + 1)
+        nx = (n + 3) * nn + 3 * N * d
+        idx_T = None
+        if problem.free_duration:
+            idx_T, nx = nx, nx + 1
+        start_sl = None
+        if problem.free_start:
+            start_sl, nx = slice(nx, nx + n), nx + n
+        n_p = 3 + (0 if problem.free_start else n) + (0 if problem.free_duration else 1)
+        self.layout = Layout(
+            n, N, d, nn, slice(0, n * nn), slice(n * nn, (n + 3) * nn), slice((n + 3) * nn, (n + 3) * nn + 3 * N * d),
+            idx_T, start_sl, nx, n_p,
+        )
+        self.interval_function = self._interval_function()
+        self._build()
+
+    # ---------------------------------------------------------------- one interval
+    def _interval_function(self) -> ca.Function:
+        sw, b, pb = self.problem.swimmer, self.basis, self.problem
+        n, d, N = sw.n_shape, self.basis.degree, self.layout.intervals
+        h = 1.0 / N
+        S = ca.SX.sym("S", n, d + 1)
+        G = ca.SX.sym("G", 3, d + 1)
+        Xi = ca.SX.sym("Xi", 3, d)
+        residuals, balances, energy, effort, null_effort = [], [], 0, 0, 0
+        P = pb.null_directions
+        for j in range(d):
+            v = ca.mtimes(S, b.C[:, j]) / h  # ds/dtau at collocation point j
+            dG = ca.mtimes(G, b.C[:, j]) / h
+            sj, gj, xi = S[:, j + 1], G[:, j + 1], Xi[:, j]
+            R, V, W = sw.rft_function(sj)
+            balances.append(ca.mtimes(R, xi) + ca.mtimes(V, v))
+            residuals.append(dG - se2.body_to_lab(gj[2], xi))
+            power = ca.mtimes([xi.T, R, xi]) + 2 * ca.mtimes([xi.T, V, v]) + ca.mtimes([v.T, W, v])
+            energy += b.B[j] * h * power
+            effort += b.B[j] * h * ca.sumsqr(v)
+            if P.shape[1]:
+                null_effort += b.B[j] * h * ca.sumsqr(ca.mtimes(P.T, v))
+        outputs = [
+            ca.vertcat(*residuals, *balances),
+            ca.mtimes(S, b.D),
+            ca.mtimes(G, b.D),
+            energy,
+            effort,
+            null_effort,
+            ca.vec(ca.mtimes(S, b.bernstein)),  # n x (d+1) Bernstein coefficients of s
+            ca.vec(ca.mtimes(S, b.bernstein_rate) / h),  # n x d Bernstein coefficients of ds/dtau
+        ]
+        return ca.Function(
+            "interval", [S, G, Xi], outputs, ["S", "G", "Xi"], ["residual", "s_end", "g_end", "energy", "effort", "null_effort", "bern", "rate"]
+        )
+
+    # ---------------------------------------------------------------- the NLP
+    def _build(self) -> None:
+        pb, L = self.problem, self.layout
+        n, N, d = L.n, L.intervals, L.degree
+        w = ca.MX.sym("w", L.n_x)
+        p = ca.MX.sym("p", L.n_p)
+        S = ca.reshape(w[L.shape_slice], n, L.n_nodes)
+        G = ca.reshape(w[L.pose_slice], 3, L.n_nodes)
+        Xi = ca.reshape(w[L.velocity_slice], 3, N * d)
+        g_c = p[:3]
+        k = 3
+        if pb.free_start:
+            s0 = w[L.start_slice]
+        else:
+            s0, k = p[k : k + n], k + n
+        T = w[L.duration_index] if pb.free_duration else p[k]
+        out = self.interval_function.map(N)(S, G, Xi)
+        res, s_end, g_end, energy, effort, null_effort, bern, rate = out
+        first = [r * (d + 1) for r in range(N)]
+        S0, G0 = S[:, first], G[:, first]
+        eqs = [
+            ca.vec(res),
+            ca.vec(S0[:, 1:] - s_end[:, :-1]),
+            ca.vec(G0[:, 1:] - g_end[:, :-1]),
+            S0[:, 0] - s0,
+            s_end[:, -1] - s0,
+            G0[:, 0],
+            g_end[:, -1] - g_c,
+        ]
+        n_eq = sum(e.numel() for e in eqs)
+        ineqs = [ca.vec(bern)]
+        lbg = [np.zeros(n_eq), np.tile(pb.lower, (d + 1) * N)]
+        ubg = [np.zeros(n_eq), np.tile(pb.upper, (d + 1) * N)]
+        bounded = np.flatnonzero(np.isfinite(pb.max_rate))
+        if bounded.size:
+            rate_b = ca.reshape(rate, n, d * N)[bounded.tolist(), :]  # ds/dtau = T u
+            cap = ca.repmat(ca.DM(pb.max_rate[bounded]), 1, d * N) * T
+            ineqs += [ca.vec(rate_b - cap), ca.vec(rate_b + cap)]
+            m = rate_b.numel()
+            lbg += [np.full(m, -np.inf), np.zeros(m)]
+            ubg += [np.zeros(m), np.full(m, np.inf)]
+        energy_tau, effort_tau, null_tau = ca.sum2(energy), ca.sum2(effort), ca.sum2(null_effort)
+        if pb.objective == "energy":
+            f = energy_tau / T + pb.regularization_weight * null_tau / T
+        elif pb.objective == "effort":
+            f = effort_tau / T
+        else:
+            f = T
+        self.nlp = {"x": w, "p": p, "f": f, "g": ca.vertcat(*eqs, *ineqs)}
+        self._linear_constraints = ca.Function("linear_constraints", [w, p], [ca.vertcat(*eqs[1:], *ineqs)])
+        self.nlp_g = ca.Function("constraints", [w, p], [self.nlp["g"]])
+        self.lbg = np.concatenate(lbg)
+        self.ubg = np.concatenate(ubg)
+        self.n_equalities = n_eq
+        # per-cycle energy and effort of a solution (without the regularisation term)
+        self.costs = ca.Function("costs", [w, p], [energy_tau / T, effort_tau / T, null_tau / T])
+        lbx = np.full(L.n_x, -np.inf)
+        ubx = np.full(L.n_x, np.inf)
+        lbx[L.shape_slice] = np.tile(pb.lower, L.n_nodes)
+        ubx[L.shape_slice] = np.tile(pb.upper, L.n_nodes)
+        if pb.free_duration:
+            lbx[L.duration_index], ubx[L.duration_index] = pb.duration
+        if pb.free_start:
+            lbx[L.start_slice], ubx[L.start_slice] = pb.lower, pb.upper
+        self.lbx, self.ubx = lbx, ubx
+
+    # ---------------------------------------------------------------- derivatives
+    def _local_to_global(self) -> Callable[[np.ndarray, int], np.ndarray]:
+        L = self.layout
+        n, d = L.n, L.degree
+        nS, nG = n * (d + 1), 3 * (d + 1)
+
+        def to_global(i: np.ndarray, k: int) -> np.ndarray:
+            i = np.asarray(i)
+            return np.where(
+                i < nS,
+                k * nS + i,
+                np.where(i < nS + nG, L.pose_slice.start + k * nG + (i - nS), L.velocity_slice.start + k * 3 * d + (i - nS - nG)),
+            )
+
+        return to_global
+
+    def _interval_symbols(self) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX]:
+        L = self.layout
+        S = ca.SX.sym("S", L.n, L.degree + 1)
+        G = ca.SX.sym("G", 3, L.degree + 1)
+        Xi = ca.SX.sym("Xi", 3, L.degree)
+        return S, G, Xi, ca.vertcat(ca.vec(S), ca.vec(G), ca.vec(Xi))
+
+    def _mx_blocks(self, w: ca.MX) -> tuple[ca.MX, ca.MX, ca.MX]:
+        L = self.layout
+        return (
+            ca.reshape(w[L.shape_slice], L.n, L.n_nodes),
+            ca.reshape(w[L.pose_slice], 3, L.n_nodes),
+            ca.reshape(w[L.velocity_slice], 3, L.intervals * L.degree),
+        )
+
+    def jacobian_function(self) -> ca.Function:
+        """Constraint Jacobian: the mapped Jacobian of one interval's residuals stacked on the
+        constant Jacobian of the linear constraints (continuity, periodicity, bounds, rates)."""
+        L = self.layout
+        N, d = L.intervals, L.degree
+        S, G, Xi, z = self._interval_symbols()
+        res = self.interval_function(S, G, Xi)[0]
+        J = ca.jacobian(res, z)
+        rows, cols = (np.asarray(a) for a in J.sparsity().get_triplet())
+        local = ca.Function("interval_jacobian", [S, G, Xi], [ca.vertcat(*J.nonzeros())])
+        to_global = self._local_to_global()
+        m = 6 * d
+        R = np.concatenate([rows + k * m for k in range(N)])
+        C = np.concatenate([to_global(cols, k) for k in range(N)])
+        order = np.lexsort((R, C))
+        colind = np.searchsorted(C[order], np.arange(L.n_x + 1))
+        sparsity = ca.Sparsity(m * N, L.n_x, colind.tolist(), R[order].tolist())
+        w = ca.MX.sym("x", L.n_x)
+        p = ca.MX.sym("p", L.n_p)
+        blocks = local.map(N)(*self._mx_blocks(w))
+        J_res = ca.MX(sparsity, ca.vec(blocks)[order.tolist()])
+        wl, pl = ca.SX.sym("w", L.n_x), ca.SX.sym("p", L.n_p)
+        lin = self._linear_constraints.expand()(wl, pl)
+        J_lin = ca.Function("J", [wl, pl], [ca.jacobian(lin, wl)])(np.zeros(L.n_x), np.ones(L.n_p))  # constant
+        jac = ca.vertcat(J_res, ca.MX(J_lin))
+        return ca.Function("constraint_jacobian", [w, p], [self.nlp_g(w, p), jac], ["x", "p"], ["g", "jac_g_x"])
+
+    def hessian_function(self) -> ca.Function | None:
+        """Exact Hessian of the Lagrangian, assembled from one interval's (None when T is free).
+
+        With a free duration the objective couples T with every interval; CasADi's
+        automatic Hessian is used then.
+        """
+        pb, L, F = self.problem, self.layout, self.interval_function
+        if pb.free_duration:
+            return None
+        n, N, d = L.n, L.intervals, L.degree
+        S, G, Xi, z = self._interval_symbols()
+        lam = ca.SX.sym("lam", 6 * d)
+        weights = ca.SX.sym("weights", 3)  # multipliers of energy, effort, null effort
+        res, _, _, energy, effort, null_effort, _, _ = F(S, G, Xi)
+        lag = ca.dot(lam, res) + weights[0] * energy + weights[1] * effort + weights[2] * null_effort
+        H = ca.triu(ca.hessian(lag, z)[0])
+        rows, cols = H.sparsity().get_triplet()
+        local = ca.Function("interval_hessian", [S, G, Xi, lam, weights], [ca.vertcat(*H.nonzeros())])
+        to_global = self._local_to_global()
+        rows, cols = np.asarray(rows), np.asarray(cols)
+        R = np.concatenate([to_global(rows, k) for k in range(N)])
+        C = np.concatenate([to_global(cols, k) for k in range(N)])
+        order = np.lexsort((R, C))  # column-major (CCS) order
+        colind = np.searchsorted(C[order], np.arange(L.n_x + 1))
+        sparsity = ca.Sparsity(L.n_x, L.n_x, colind.tolist(), R[order].tolist())
+
+        w = ca.MX.sym("x", L.n_x)
+        p = ca.MX.sym("p", L.n_p)
+        lam_f = ca.MX.sym("lam_f")
+        lam_g = ca.MX.sym("lam_g", self.lbg.size)
+        T = p[L.n_p - 1]
+        scale = {"energy": (1, 0, pb.regularization_weight), "effort": (0, 1, 0), "time": (0, 0, 0)}[pb.objective]
+        wts = ca.vertcat(*[lam_f * c / T for c in scale])
+        lam_res = ca.reshape(lam_g[: 6 * d * N], 6 * d, N)
+        blocks = local.map(N)(*self._mx_blocks(w), lam_res, ca.repmat(wts, 1, N))
+        nz = ca.vec(blocks)[order.tolist()]
+        Hg = ca.MX(sparsity, nz)
+        return ca.Function("hessian_of_lagrangian", [w, p, lam_f, lam_g], [Hg], ["x", "p", "lam_f", "lam_g"], ["triu_hess"])
+
+    # ---------------------------------------------------------------- packing
+    def parameters(self, g_c: np.ndarray) -> np.ndarray:
+        pb = self.problem
+        parts = [np.asarray(g_c, float)]
+        if not pb.free_start:
+            parts.append(pb.start)
+        if not pb.free_duration:
+            parts.append([pb.duration])
+        return np.concatenate(parts)
+
+    def pack(self, shapes: np.ndarray, poses: np.ndarray, duration: float, start: np.ndarray) -> np.ndarray:
+        """NLP vector from node arrays ``shapes`` (N, d+1, n) and ``poses`` (N, d+1, 3).
+
+        The body velocities at the collocation points are filled in from the connection.
+        """
+        L, b = self.layout, self.basis
+        shapes = np.asarray(shapes, float).reshape(L.intervals, L.degree + 1, L.n)
+        w = np.zeros(L.n_x)
+        w[L.shape_slice] = shapes.reshape(L.n_nodes, L.n).ravel()
+        w[L.pose_slice] = np.asarray(poses).reshape(L.n_nodes, 3).ravel()
+        v = np.einsum("rj,krn->kjn", b.C, shapes) * L.intervals  # ds/dtau at collocation points
+        s_col = shapes[:, 1:, :].reshape(-1, L.n)
+        A = self.problem.swimmer.connections(s_col)  # (N d, 3, n)
+        w[L.velocity_slice] = np.einsum("ckn,cn->ck", A, v.reshape(-1, L.n)).ravel()
+        if L.duration_index is not None:
+            w[L.duration_index] = duration
+        if L.start_slice is not None:
+            w[L.start_slice] = start
+        return w
+
+    def unpack(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray, float, np.ndarray]:
+        """Node arrays, duration and start shape of an NLP vector."""
+        L, pb = self.layout, self.problem
+        w = np.asarray(w, float).ravel()
+        shapes = w[L.shape_slice].reshape(L.intervals, L.degree + 1, L.n)
+        poses = w[L.pose_slice].reshape(L.intervals, L.degree + 1, 3)
+        T = float(w[L.duration_index]) if L.duration_index is not None else float(pb.duration)
+        s0 = w[L.start_slice].copy() if L.start_slice is not None else np.array(pb.start)
+        return shapes, poses, T, s0
+
+    def node_times(self) -> np.ndarray:
+        """Normalised times tau of the nodes, shape (N, d + 1)."""
+        N = self.layout.intervals
+        return (np.arange(N)[:, None] + self.basis.tau[None, :]) / N

@@ -1,0 +1,130 @@
+"""Independent verification of a gait: re-integrate its dense controls with CVODES.
+
+The shape rate ``u(t)`` is the derivative of the gait's shape polynomials. Starting from
+``s(0)`` and ``g = e``, the state ``(s, g)`` and the energy are integrated over all K
+cycles with an adaptive BDF integrator (tight tolerances), which shares nothing with the
+collocation equations but the model's connection and metric. Reported: the pose error
+against the target, the loop closure ``|s(KT) - s(0)|``, the recomputed energy, and
+the distance from the collocation's own cycle displacement.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING, Any
+
+import casadi as ca
+import numpy as np
+
+from .body import Swimmer
+from .collocation import basis
+from .simulate import DEFAULT_ATOL, DEFAULT_RTOL, INTEGRATOR, rhs
+
+if TYPE_CHECKING:
+    from .gait import Gait
+
+DEFAULT_TOLERANCE = 1e-6
+
+
+@dataclass(frozen=True)
+class Verification:
+    """Result of :func:`verify`.
+
+    Attributes
+    ----------
+    pose_error
+        Integrated final pose minus the target, ``(dx, dy, dtheta)``.
+    pose_error_norm
+        Euclidean norm of ``pose_error``.
+    loop_closure
+        ``|s(KT) - s(0)|`` of the integrated shape.
+    energy
+        Dissipated energy over the K cycles, recomputed by quadrature along the integration.
+    energy_error
+        Relative difference from the collocation energy.
+    collocation_error
+        Distance between the integrated and the collocation cycle displacement.
+    passed
+        Whether ``pose_error_norm``, ``loop_closure`` and ``collocation_error`` are all below ``tolerance``.
+    """
+
+    pose_error: tuple[float, float, float]
+    pose_error_norm: float
+    loop_closure: float
+    energy: float
+    energy_error: float
+    collocation_error: float
+    integrator: str
+    rtol: float
+    atol: float
+    tolerance: float
+    passed: bool
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+def _interval_integrator(sw: Swimmer, degree: int, scheme: str, rtol: float, atol: float) -> ca.Function:
+    """Integrator over one interval in local time x in [0, 1]; parameters = the shape node values."""
+    key = ("verify", degree, scheme, rtol, atol)
+    if key not in sw._cache:
+        n = sw.n_shape
+        b = basis(degree, scheme)
+        x = ca.SX.sym("x")
+        state = ca.SX.sym("state", n + 3)
+        nodes = ca.SX.sym("nodes", n, degree + 1)
+        dl = b.symbolic_derivatives(x)
+        v = sum(nodes[:, r] * dl[r] for r in range(degree + 1))  # ds/dx, a polynomial in x
+        f, power = rhs(sw, state, v)
+        dae = {"x": state, "t": x, "p": ca.vec(nodes), "ode": f, "quad": power}
+        sw._cache[key] = ca.integrator("verify", INTEGRATOR, dae, 0.0, 1.0, {"abstol": atol, "reltol": rtol})
+    return sw._cache[key]
+
+
+def verify(gait: "Gait", *, rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL, tolerance: float = DEFAULT_TOLERANCE) -> Verification:
+    """Re-integrate ``gait`` independently of the optimiser and report its errors.
+
+    Parameters
+    ----------
+    gait
+        Any Gait, also one loaded from a file.
+    rtol, atol
+        Tolerances of the CVODES integrator.
+    tolerance
+        Largest accepted pose error, loop closure and collocation disagreement.
+    """
+    sw = gait.swimmer
+    N, d = gait.intervals, gait.degree
+    F = _interval_integrator(sw, d, gait.scheme, rtol, atol).mapaccum(N)
+    P = np.stack([gait.node_shapes[k].T.ravel(order="F") for k in range(N)], axis=1)  # vec(nodes) per interval
+    state = np.concatenate([gait.node_shapes[0, 0], np.zeros(3)])
+    quad = 0.0
+    first_cycle_end = None
+    for c in range(gait.cycles):
+        out = F(x0=state, p=P)
+        xf = np.asarray(out["xf"])
+        state = xf[:, -1]
+        quad += float(np.sum(np.asarray(out["qf"])))
+        if c == 0:
+            first_cycle_end = state[sw.n_shape :].copy()
+    n = sw.n_shape
+    h_T = gait.duration / N
+    energy = quad / h_T  # int (ds/dx)^T M (ds/dx) dx / (h T) per interval
+    err = state[n:] - gait.target
+    closure = float(np.linalg.norm(state[:n] - gait.node_shapes[0, 0]))
+    coll = float(np.linalg.norm(first_cycle_end - gait.cycle_displacement))
+    e_err = abs(energy - gait.energy) / max(abs(gait.energy), 1e-300)
+    passed = bool(np.linalg.norm(err) <= tolerance and closure <= tolerance and coll <= tolerance)
+    return Verification(
+        pose_error=tuple(float(e) for e in err),
+        pose_error_norm=float(np.linalg.norm(err)),
+        loop_closure=closure,
+        energy=float(energy),
+        energy_error=float(e_err),
+        collocation_error=coll,
+        integrator=f"{INTEGRATOR} (CasADi), rtol={rtol:g}, atol={atol:g}",
+        rtol=float(rtol),
+        atol=float(atol),
+        tolerance=float(tolerance),
+        passed=passed,
+    )
