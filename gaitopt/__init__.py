@@ -21,7 +21,10 @@ from .errors import (
     UncontrollableError,
     UnknownNameError,
 )
+from .gait import Gait, Status
 from .lie import bracket, bracket_function, brackets
+from .planner import Planner, plan
+from .verification import Verification, verify
 
 __version__ = "0.1.0"
 
@@ -37,6 +40,12 @@ __all__ = [
     "controllability_scan",
     "ControllabilityReport",
     "ControllabilityScan",
+    "Planner",
+    "plan",
+    "Gait",
+    "Status",
+    "verify",
+    "Verification",
     "GaitoptError",
     "InputError",
     "ModelError",

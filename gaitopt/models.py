@@ -95,6 +95,7 @@ def sliding(
     c_perp: float = 2.0,
     length: float = 1.0,
     beta: float | None = None,
+    slide_rate: float | None = None,
     sigma_range: Sequence[float] = SIGMA_RANGE,
 ) -> Swimmer:
     """Sliding links (paper Sec. 4.2): ``s = (sigma, a)``.
@@ -103,9 +104,15 @@ def sliding(
     ``S+ = [a, 0]`` with ``p = (eta - a) e+`` and ``S- = [-L - a, 0]`` with
     ``p = (eta + L + a) e-``, for ``a`` in ``[-L + beta, -beta]`` (default ``beta = L/10``).
     Reference shape ``s* = (pi/4, -L/2)``.
+
+    ``slide_rate`` (default ``4 L`` per unit time) is the planner's default bound on
+    ``|a_dot|``: at ``sigma = pi/2`` the wire is straight and sliding it through the
+    hinge dissipates nothing (``M_aa = 0``), so without a bound an energy-optimal gait
+    slides infinitely fast there.
     """
     L = check_positive("length", length)
     b = check_positive("beta", beta if beta is not None else 0.1 * L)
+    rate = check_positive("slide_rate", slide_rate if slide_rate is not None else 4.0 * L)
     if b >= L / 2:
         raise InputError(f"beta must be < length/2 = {L / 2:g}, got {b:g}")
     sig = _range("sigma_range", sigma_range)
@@ -126,8 +133,9 @@ def sliding(
         reference_shape=(pi / 4, -L / 2),
         c_par=c_par,
         c_perp=c_perp,
-        parameters=dict(c_par=c_par, c_perp=c_perp, length=L, beta=b, sigma_range=sig),
+        parameters=dict(c_par=c_par, c_perp=c_perp, length=L, beta=b, slide_rate=rate, sigma_range=sig),
         length_scale=L,
+        max_rate=(None, rate),
         # mirror: l+ = -a <-> l- = L + a, i.e. a -> -L - a
         mirror=_two_link_mirror(2, flip=(1,), offset=(0.0, -L)),
     )

@@ -13,7 +13,7 @@ from typing import Any, Callable, Mapping, Sequence
 import casadi as ca
 import numpy as np
 
-from . import guesses
+from . import guesses, se2
 from .body import Swimmer
 from .collocation import SCHEMES, Scheme
 from .controllability import controllability
@@ -220,6 +220,7 @@ class Planner:
         self._solver = self._make_solver(warm=False)
         self._warm_solver: ca.Function | None = None
         self._last: _Attempt | None = None
+        self._last_g_c: np.ndarray | None = None
         self.build_time = time.perf_counter() - t0
 
     # ------------------------------------------------------------------ solvers
@@ -304,18 +305,29 @@ class Planner:
         if initial_guess is not None:
             attempts.append(self._run(self._solver, "given gait", self._guess_from_gait(initial_guess), p))
             count -= 1
-        elif self._last is not None and self._last.converged:
+        elif self._last is not None and self._near(g_c):
             if self._warm_solver is None:
                 self._warm_solver = self._make_solver(warm=True)
             last = self._last
             attempts.append(self._run(self._warm_solver, "warm start", last.x, p, last.lam_x, last.lam_g))
             count -= 1
+        if count <= 0 and not any(a.converged for a in attempts):
+            count = 1  # the given or warm start failed: fall back on a loop from the brackets
         if count > 0:
             s0 = pb.nominal_start
             for loop in guesses.ranked_loops(pb, s0, g_c, count):
                 attempts.append(self._run(self._solver, loop.label, self._guess_from_loop(loop, s0), p))
         guess_and_solve = time.perf_counter() - t0
         return self._select(attempts, g_star, throw, guess_and_solve)
+
+    def _near(self, g_c: np.ndarray) -> bool:
+        """Whether the last solution is a useful warm start for cycle displacement ``g_c``."""
+        if self._last is None or not self._last.converged or self._last_g_c is None:
+            return False
+        ell = self.problem.swimmer.length_scale
+        scale = np.array([1 / ell, 1 / ell, 1.0])
+        a, b = se2.log(g_c) * scale, se2.log(self._last_g_c) * scale
+        return bool(np.linalg.norm(a - b) <= 0.5 * max(np.linalg.norm(a), np.linalg.norm(b)))
 
     def _gait(self, a: _Attempt, g_star: np.ndarray, status: Status, attempts: list[_Attempt], solve_time: float) -> Gait:
         pb, tr = self.problem, self.transcription
@@ -367,11 +379,11 @@ class Planner:
         for a in converged:
             gait = self._gait(a, g_star, Status.OPTIMAL, attempts, solve_time)
             if gait.verification.passed:
-                self._last = a
+                self._last, self._last_g_c = a, cycle_displacement(g_star, self.problem.cycles)
                 return gait
             failed_verification = failed_verification or gait
         if failed_verification is not None and self.refine > 0:
-            self._last = converged[0]  # still the best warm start on this mesh
+            self._last, self._last_g_c = converged[0], cycle_displacement(g_star, self.problem.cycles)  # best warm start here
             if self._refined is None:
                 self._refined = Planner(
                     self.problem.swimmer, intervals=2 * self.intervals, starts=1, refine=self.refine - 1, **self._settings

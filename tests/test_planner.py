@@ -1,0 +1,250 @@
+"""The gait planner: periodicity, verified accuracy, bounds, scalings, symmetry, failures, persistence."""
+
+import math
+
+import numpy as np
+import pytest
+
+import gaitopt
+from gaitopt import Gait, Planner, Status, errors, models, plan, verify
+
+TWO_LINK = ["stretching", "sliding", "growing", "telescopic"]
+TARGETS = {"x": (0.05, 0.0, 0.0), "y": (0.0, 0.05, 0.0), "rotation": (0.0, 0.0, 0.3), "combined": (0.03, -0.02, 0.15)}
+
+
+@pytest.fixture(scope="module")
+def planners():
+    """One planner per (model, cycles), shared by the tests of this module."""
+    cache = {}
+
+    def get(name, cycles=1, **kw):
+        key = (name, cycles, tuple(sorted(kw.items())))
+        if key not in cache:
+            cache[key] = Planner(models.create(name), cycles=cycles, **kw)
+        return cache[key]
+
+    return get
+
+
+@pytest.fixture(scope="module")
+def gaits(planners):
+    cache = {}
+
+    def get(name, target="combined", cycles=1):
+        key = (name, target, cycles)
+        if key not in cache:
+            cache[key] = planners(name, cycles).solve(TARGETS[target])
+        return cache[key]
+
+    return get
+
+
+def _check_gait(g, name):
+    sw = g.swimmer
+    assert g.status is Status.OPTIMAL and g.succeeded
+    v = g.verification
+    assert v.passed and v.pose_error_norm < 1e-6 and v.loop_closure < 1e-6
+    # exact periodicity at the nodes and through the dense sampling
+    s0 = np.asarray(sw.reference_shape)
+    shapes, controls, poses = g.sample([0.0, g.duration, g.cycles * g.duration])
+    np.testing.assert_allclose(shapes[0], s0, atol=1e-9)
+    np.testing.assert_allclose(shapes[1], s0, atol=1e-9)
+    np.testing.assert_allclose(shapes[2], s0, atol=1e-9)
+    np.testing.assert_allclose(poses[0], 0, atol=1e-12)
+    np.testing.assert_allclose(poses[2], g.target, atol=1e-7)
+    # bounds along the dense trajectory, not only at the nodes
+    t = np.linspace(0, g.cycles * g.duration, 20 * g.intervals * g.cycles + 1)
+    s, u, _ = g.sample(t)
+    assert np.all(s >= sw.lower - 1e-9) and np.all(s <= sw.upper + 1e-9)
+    rates = np.array([np.inf if r is None else r for r in sw.max_rate])
+    assert np.all(np.abs(u) <= rates + 1e-6)
+    # energy recomputed by the independent integration
+    assert v.energy == pytest.approx(g.energy, rel=1e-4)
+
+
+@pytest.mark.parametrize("name", TWO_LINK + ["purcell"])
+def test_combined_target_one_cycle(name, gaits):
+    _check_gait(gaits(name, "combined", 1), name)
+
+
+@pytest.mark.parametrize("name", TWO_LINK + ["purcell"])
+def test_combined_target_four_cycles(name, gaits):
+    g = gaits(name, "combined", 4)
+    _check_gait(g, name)
+    # K repetitions of the cycle displacement land on the target: a screw motion
+    gc = g.cycle_displacement
+    np.testing.assert_allclose(gaitopt.se2.power(gc, 4), g.target, atol=1e-8)
+    np.testing.assert_allclose(gc, gaitopt.se2.power(g.target, 0.25), atol=1e-8)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("cycles", [1, 4])
+@pytest.mark.parametrize("target", ["x", "y", "rotation"])
+@pytest.mark.parametrize("name", TWO_LINK + ["purcell"])
+def test_every_target_every_model(name, target, cycles, gaits):
+    _check_gait(gaits(name, target, cycles), name)
+
+
+def test_stretching_forward_gait(gaits):
+    g = gaits("stretching", "x", 1)
+    _check_gait(g, "stretching")
+    assert g.stats["converged"] >= 1 and g.stats["starts"] >= 1
+    assert len(g.stats["start_objectives"]) == g.stats["converged"]
+    assert min(g.stats["start_objectives"]) == pytest.approx(g.energy, rel=1e-9)
+
+
+def test_energy_scales_as_one_over_duration():
+    # Without rate bounds the path is only reparametrised: E(T) = E(1) / T.
+    sw = models.stretching()
+    e = {T: plan(sw, TARGETS["combined"], duration=T, starts=2).energy for T in (0.5, 1.0, 2.0)}
+    assert e[0.5] == pytest.approx(2 * e[1.0], rel=1e-6)
+    assert e[2.0] == pytest.approx(e[1.0] / 2, rel=1e-6)
+
+
+@pytest.mark.parametrize("name", ["stretching", "telescopic"])
+def test_mirror_targets_give_mirrored_gaits(name, planners):
+    P = planners(name, 1, starts=1)
+    target = np.array([0.03, 0.02, 0.12])
+    a = P.solve(target)
+    b = planners(name, 1, starts=1, refine=2).solve(target * [1, -1, -1])  # a fresh planner: no warm start
+    assert b.energy == pytest.approx(a.energy, rel=1e-6)
+    Pm, c = a.swimmer.mirror
+    t = np.linspace(0, a.duration, 101)
+    np.testing.assert_allclose(b.sample(t)[0], a.sample(t)[0] @ Pm.T + c, atol=1e-5)
+    np.testing.assert_allclose(b.sample(t)[2], a.sample(t)[2] * [1, -1, -1], atol=1e-6)
+
+
+def test_energy_converges_with_the_mesh():
+    sw = models.purcell()
+    target = (0.02, 0.0, 0.0)  # a smooth, bound-free gait
+    # coarse meshes are inaccurate by design here, so they are not held to the verification tolerance
+    P = {N: Planner(sw, intervals=N, starts=1, refine=0, verify_tolerance=1.0) for N in (5, 10, 20, 80)}
+    g80 = P[80].solve(target)
+    energies = {}
+    for N in (5, 10, 20):
+        energies[N] = P[N].solve(target, initial_guess=g80).energy
+    err = np.array([abs(energies[N] - g80.energy) for N in (5, 10, 20)])
+    order = np.polyfit(np.log([5, 10, 20]), np.log(err), 1)[0]
+    assert np.all(np.diff(err) < 0)
+    assert order < -3.0, f"observed order {-order:.2f}"  # Legendre d = 3: high order, reported in benchmarks
+
+
+def test_growing_regularisation_is_reported(gaits):
+    g = gaits("growing", "combined", 1)
+    assert g.stats["regularization"] == "effort_term" and g.stats["regularization_weight"] > 0
+    assert g.stats["max_rate"][1:] == [2.0, 2.0]  # the default growth-rate bound
+    with pytest.raises(errors.InputError, match="singular along b_plus, b_minus"):
+        Planner(models.growing(), null_effort=0, max_rate=(None, None, None))
+    P = Planner(models.growing(), null_effort=0)  # rate bounds alone are enough
+    assert P.problem.regularization.value == "rate_bound"
+
+
+def test_scallop_is_refused_before_building():
+    with pytest.raises(errors.UncontrollableError, match="x-translation, y-translation, rotation"):
+        Planner(models.scallop())
+
+
+def test_unreachable_target_fails_with_planning_error():
+    sw = models.stretching()
+    tight = dict(lower=(math.pi / 4 - 0.02, 0.98, 0.98), upper=(math.pi / 4 + 0.02, 1.02, 1.02))
+    with pytest.raises(errors.PlanningError, match="did not converge") as info:
+        plan(sw, (0.5, 0.0, 0.0), starts=1, refine=0, solver_options={"max_iter": 60}, **tight)
+    assert "constraint violation" in str(info.value) and "Hint" in str(info.value)
+    g = plan(sw, (0.5, 0.0, 0.0), starts=1, refine=0, solver_options={"max_iter": 60}, throw=False, **tight)
+    assert g.status is Status.NOT_CONVERGED and not g.succeeded
+
+
+def test_save_load_round_trip(gaits, tmp_path):
+    g = gaits("telescopic", "combined", 4)
+    path = tmp_path / "gait.json"
+    g.save(path)
+    h = Gait.load(path)
+    assert h == g
+    assert h.verification == g.verification
+    np.testing.assert_array_equal(h.sample([0.3, 1.7])[2], g.sample([0.3, 1.7])[2])
+    again = verify(h)
+    assert again.pose_error == pytest.approx(g.verification.pose_error, abs=1e-12)
+    assert again.loop_closure == pytest.approx(g.verification.loop_closure, abs=1e-12)
+
+
+def test_gait_is_immutable(gaits):
+    g = gaits("stretching", "x", 1)
+    with pytest.raises(Exception):
+        g.energy = 0.0
+    with pytest.raises(ValueError):
+        g.node_shapes[0, 0, 0] = 1.0
+
+
+def test_initial_guess_from_a_gait_and_warm_start(planners, gaits):
+    g = gaits("stretching", "combined", 1)
+    P = planners("stretching", 1)
+    again = P.solve(TARGETS["combined"], initial_guess=g, starts=1)
+    assert again.stats["start"] == "given gait"
+    assert again.energy == pytest.approx(g.energy, rel=1e-7)
+    near = P.solve((0.031, -0.02, 0.15), starts=1)
+    assert near.stats["start"] == "warm start" and near.iterations < g.iterations
+
+
+def test_free_start_is_no_worse():
+    sw = models.purcell()
+    fixed = plan(sw, (0.02, 0, 0), starts=2)
+    free = plan(sw, (0.02, 0, 0), starts=2, start="free")
+    assert free.energy <= fixed.energy * (1 + 1e-6)
+    assert free.verification.passed
+    s = free.sample([0.0, free.duration])[0]
+    np.testing.assert_allclose(s[0], s[1], atol=1e-9)
+
+
+def test_minimum_time_with_rate_bounds():
+    sw = models.purcell()
+    g = plan(sw, (0.02, 0, 0), objective="time", duration=(0.1, 5.0), max_rate=2.0, starts=2)
+    assert g.verification.passed and 0.1 <= g.duration < 5.0
+    u = g.sample(np.linspace(0, g.duration, 801))[1]
+    assert np.abs(u).max() == pytest.approx(2.0, rel=1e-3)  # bang-bang at the rate bound
+
+
+def test_progress_reports_each_iteration():
+    seen = []
+    g = plan(models.purcell(), (0.02, 0, 0), starts=1, progress=lambda k, f, viol: seen.append((k, f, viol)))
+    assert len(seen) >= g.iterations and seen[0][0] == 0
+    assert all(np.isfinite(f) and viol >= 0 for _, f, viol in seen)
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        (dict(objective="speed"), "unknown objective 'speed'; accepted: energy, effort, time"),
+        (dict(cycles=0), "cycles must be an integer >= 1"),
+        (dict(duration=-1.0), "duration must be a positive"),
+        (dict(duration=(2.0, 1.0)), "T_min < T_max"),
+        (dict(objective="time"), "needs a free duration"),
+        (dict(objective="time", duration=(0.5, 2.0)), "rate bound on every shape variable; unbounded: alpha_1, alpha_2"),
+        (dict(start=(0.1, 9.0)), "alpha_2 = 9 is outside the planning bounds"),
+        (dict(start="anywhere"), "start must be None, 'free' or a shape"),
+        (dict(intervals=0), "intervals must be an integer >= 1"),
+        (dict(scheme="gauss"), "unknown scheme 'gauss'"),
+        (dict(max_rate=-1), "max_rate must be a positive"),
+        (dict(lower=(0.0, 0.0), upper=(0.0, 1.0)), "lower < upper"),
+    ],
+)
+def test_invalid_arguments_are_rejected_before_building(kwargs, match):
+    with pytest.raises(errors.InputError, match=match):
+        Planner(models.purcell(), **kwargs)
+
+
+def test_start_outside_bounds_is_a_value_error():
+    with pytest.raises(ValueError) as info:
+        Planner(models.purcell(), start=(0.1, 9.0))
+    assert isinstance(info.value, errors.ShapeBoundsError)
+
+
+@pytest.mark.parametrize("target", [(1.0, 2.0), (0.1, math.nan, 0.0), "forward", (0.1, 0.0, 2 * math.pi)])
+def test_invalid_targets(target, planners):
+    with pytest.raises(errors.InputError):
+        planners("purcell", 1).solve(target)
+
+
+def test_sample_rejects_times_outside_the_gait(gaits):
+    g = gaits("stretching", "x", 1)
+    with pytest.raises(errors.InputError, match=r"\[0, 1\]"):
+        g.sample([1.5])
