@@ -10,7 +10,7 @@ import numpy as np
 
 from . import lie, models, paper
 from .controllability import controllability
-from .errors import GaitoptError
+from .errors import GaitoptError, PlanningError, UncontrollableError
 from .numbers import parse_number
 
 EPILOG_MODELS = "example:\n  gaitopt models"
@@ -19,6 +19,13 @@ EPILOG_BRACKETS = (
     "  gaitopt brackets growing --at pi/3 1 1.2 --param c_perp=1.5"
 )
 EPILOG_CHECK = "examples:\n  gaitopt check scallop\n  gaitopt check purcell --at 0 0"
+EPILOG_PLAN = (
+    "examples:\n  gaitopt plan problems/stretching_forward.toml --plot forward.png --animate forward.gif\n"
+    "  gaitopt plan problems/sliding_lateral.toml --json lateral.json --quiet\n"
+    "exit code 0 when the gait is found and verified, 1 when planning fails, 2 for bad input"
+)
+EPILOG_VERIFY = "example:\n  gaitopt verify lateral.json\nexit code 0 when the gait passes, 1 when it does not"
+EPILOG_EXPERIMENTS = "example:\n  gaitopt experiments --out docs/figures"
 
 
 def _model_from_args(args: argparse.Namespace) -> models.Swimmer:
@@ -86,6 +93,70 @@ def _cmd_check(args: argparse.Namespace) -> int:
     return 0 if report.gait_controllable else 1
 
 
+def _cmd_plan(args: argparse.Namespace) -> int:
+    from .problemfile import load_problem
+
+    problem = load_problem(args.file)
+    if not args.quiet:
+        print(f"planning {problem.path}: {problem.description or problem.model}", flush=True)
+    options = {} if args.quiet else {"progress": _progress_line}
+    try:
+        gait = problem.planner(**options).solve(np.asarray(problem.target), throw=False)
+    finally:
+        if not args.quiet:
+            print(file=sys.stderr, flush=True)
+    print(gait.summary())
+    if args.json:
+        gait.save(args.json)
+        print(f"  wrote {args.json}")
+    if args.plot or args.animate:
+        from . import plot
+
+        if args.plot:
+            plot.save_summary(gait, args.plot)
+            print(f"  wrote {args.plot}")
+        if args.animate:
+            plot.animate(gait, args.animate)
+            print(f"  wrote {args.animate}")
+    if not gait.succeeded:
+        st = gait.stats
+        print(f"gaitopt: planning failed: {gait.status.value} (IPOPT: {st.get('ipopt_status')}, constraint violation "
+              f"{st.get('constraint_violation', float('nan')):.2e}); try more cycles, a longer duration, wider bounds "
+              "or more intervals", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _progress_line(iteration: int, objective: float, violation: float) -> None:
+    print(f"\r  IPOPT iteration {iteration:4d}  objective {objective:.6e}  infeasibility {violation:.2e}", end="", file=sys.stderr, flush=True)
+
+
+def _cmd_verify(args: argparse.Namespace) -> int:
+    from .gait import Gait
+    from .verification import verify
+
+    gait = Gait.load(args.gait)
+    v = verify(gait, tolerance=args.tolerance)
+    print(f"gait of {gait.swimmer.name} to target ({', '.join(f'{c:.6g}' for c in gait.target)}), {gait.cycles} cycle(s)")
+    print(f"  pose error       {v.pose_error_norm:.3e}  (dx, dy, dtheta) = ({', '.join(f'{c:.2e}' for c in v.pose_error)})")
+    print(f"  loop closure     {v.loop_closure:.3e}")
+    print(f"  energy           {v.energy:.8g} (stored {gait.energy:.8g}, relative difference {v.energy_error:.1e})")
+    print(f"  collocation      {v.collocation_error:.3e} (integrated vs. collocation cycle displacement)")
+    print(f"  integrator       {v.integrator}")
+    print(f"  {'PASSED' if v.passed else 'FAILED'} at tolerance {v.tolerance:g}")
+    return 0 if v.passed else 1
+
+
+def _cmd_experiments(args: argparse.Namespace) -> int:
+    from . import experiments
+
+    exps = experiments.run_all()
+    print(experiments.table(exps))
+    for path in experiments.write_all(args.out, exps):
+        print(f"wrote {path}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="gaitopt",
@@ -109,6 +180,23 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--depth", type=int, default=default_depth, help=f"deepest brackets (default {default_depth})")
         p.add_argument("--param", action="append", metavar="KEY=VALUE", help="model parameter, e.g. c_perp=1.5 (repeatable)")
         p.set_defaults(func=func)
+
+    p = sub.add_parser("plan", help="plan a gait from a problem file", epilog=EPILOG_PLAN, formatter_class=raw)
+    p.add_argument("file", help="problem file (TOML), e.g. problems/stretching_forward.toml")
+    p.add_argument("--plot", metavar="PNG", help="write a summary figure")
+    p.add_argument("--animate", metavar="GIF", help="write an animation (.gif, or .mp4 with ffmpeg)")
+    p.add_argument("--json", metavar="OUT", help="save the gait as JSON (for gaitopt verify)")
+    p.add_argument("--quiet", action="store_true", help="no live IPOPT progress line")
+    p.set_defaults(func=_cmd_plan)
+
+    p = sub.add_parser("verify", help="re-integrate a saved gait and report its errors", epilog=EPILOG_VERIFY, formatter_class=raw)
+    p.add_argument("gait", help="gait JSON written by gaitopt plan --json or Gait.save")
+    p.add_argument("--tolerance", type=float, default=1e-6, help="largest accepted error (default 1e-6)")
+    p.set_defaults(func=_cmd_verify)
+
+    p = sub.add_parser("experiments", help="run the paper's Section 5 experiments and write their figures", epilog=EPILOG_EXPERIMENTS, formatter_class=raw)
+    p.add_argument("--out", default="docs/figures", help="output folder (default docs/figures)")
+    p.set_defaults(func=_cmd_experiments)
     return parser
 
 
@@ -118,6 +206,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.func(args))
+    except UncontrollableError as exc:
+        print(f"gaitopt: cannot plan: {exc}", file=sys.stderr)
+        return 1
+    except PlanningError as exc:
+        print(f"gaitopt: planning failed: {exc}", file=sys.stderr)
+        return 1
     except GaitoptError as exc:
         print(f"gaitopt: error: {exc}", file=sys.stderr)
         return 2

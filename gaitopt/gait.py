@@ -218,9 +218,11 @@ class Gait:
         if v is not None:
             lines.append(f"  verified      pose error {v.pose_error_norm:.2e}, loop closure {v.loop_closure:.2e}, energy rel. diff {v.energy_error:.1e} ({v.integrator})")
         st = self.stats
+        objs = list(st.get("start_objectives", []))
+        spread = f"; objectives of converged starts {min(objs):.4g} .. {max(objs):.4g}" if len(objs) > 1 else ""
         lines.append(
-            f"  solver        {self.iterations} IPOPT iterations; starts {st.get('starts', '?')}, converged {st.get('converged', '?')}; "
-            f"build {self.build_time:.3f} s, solve {self.solve_time:.3f} s"
+            f"  solver        {self.iterations} IPOPT iterations; starts {st.get('starts', '?')}, converged {st.get('converged', '?')}"
+            f"{spread}; N = {self.intervals}, d = {self.degree}; build {self.build_time:.3f} s, solve {self.solve_time:.3f} s"
         )
         return "\n".join(lines)
 

@@ -1,0 +1,85 @@
+"""The command line: exit codes, one-line errors, files written."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from matplotlib.image import imread
+
+from gaitopt.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def not_blank(path):
+    img = imread(str(path))
+    return path.stat().st_size > 2000 and float(np.std(img)) > 0.01
+
+
+def test_models(capsys):
+    assert main(["models"]) == 0
+    out = capsys.readouterr().out
+    for name in ("stretching", "sliding", "growing", "telescopic", "scallop", "purcell", "nlink"):
+        assert name in out
+    assert "sigma in [0.2618, 2.88]" in out
+
+
+def test_brackets_show_printed_values(capsys):
+    assert main(["brackets", "growing"]) == 0
+    out = capsys.readouterr().out
+    assert "[b_plus, [sigma, b_plus]]" in out or "[[sigma, b_plus], b_plus]" in out
+    assert "printed" in out and "agrees" in out
+
+
+def test_check_exit_codes(capsys):
+    assert main(["check", "stretching"]) == 0
+    assert "gait controllable: True" in capsys.readouterr().out
+    assert main(["check", "scallop"]) == 1
+    assert "scallop theorem" in capsys.readouterr().out
+
+
+def test_plan_writes_plot_animation_and_json_then_verify(tmp_path, capsys):
+    png, gif, js = tmp_path / "p.png", tmp_path / "p.gif", tmp_path / "p.json"
+    rc = main(["plan", str(ROOT / "problems/purcell_forward.toml"), "--plot", str(png), "--animate", str(gif), "--json", str(js), "--quiet"])
+    out = capsys.readouterr().out
+    assert rc == 0
+    for word in ("status", "optimal", "energy", "duration", "verified", "pose error", "loop closure", "IPOPT iterations"):
+        assert word in out
+    assert not_blank(png) and gif.stat().st_size > 10_000
+    assert json.loads(js.read_text())["model"] == "purcell"
+    assert main(["verify", str(js)]) == 0
+    assert "PASSED" in capsys.readouterr().out
+
+
+def test_plan_shows_progress_unless_quiet(capsys):
+    assert main(["plan", str(ROOT / "problems/purcell_forward.toml")]) == 0
+    assert "IPOPT iteration" in capsys.readouterr().err
+
+
+def test_failures_are_one_line_without_traceback(tmp_path, capsys):
+    assert main(["plan", str(ROOT / "problems/scallop_forward.toml"), "--quiet"]) == 1
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("gaitopt: cannot plan:") and "Traceback" not in err and len(err.splitlines()) == 1
+    bad = tmp_path / "bad.toml"
+    bad.write_text('model = "sliding"\nspeed = 3\n[target]\nx = 1\n')
+    assert main(["plan", str(bad)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "unknown key 'speed'" in err and len(err.splitlines()) == 1
+    assert main(["brackets", "sliding", "--at", "pi/4", "9"]) == 2
+    assert "outside the bounds" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("command", ["models", "brackets", "check", "plan", "verify", "experiments"])
+def test_help_has_examples(command, capsys):
+    with pytest.raises(SystemExit) as info:
+        main([command, "--help"])
+    assert info.value.code == 0
+    assert "example" in capsys.readouterr().out
+
+
+def test_python_dash_m():
+    out = subprocess.run([sys.executable, "-m", "gaitopt", "models"], capture_output=True, text=True, check=True)
+    assert "purcell" in out.stdout
