@@ -26,6 +26,12 @@ EPILOG_PLAN = (
 )
 EPILOG_VERIFY = "example:\n  gaitopt verify lateral.json\nexit code 0 when the gait passes, 1 when it does not"
 EPILOG_EXPERIMENTS = "example:\n  gaitopt experiments --out docs/figures"
+EPILOG_SWEEP = (
+    "examples:\n  gaitopt sweep problems/sweep_stretching.toml --out atlas.jsonl --workers 2\n"
+    "  gaitopt sweep problems/sweep_stretching.toml --out atlas.jsonl --scheduler tcp://127.0.0.1:8786\n"
+    "an interrupted sweep resumes where it stopped (pass --restart to start over)"
+)
+EPILOG_ATLAS = "example:\n  gaitopt atlas atlas.jsonl --plot atlas.png"
 
 
 def _model_from_args(args: argparse.Namespace) -> models.Swimmer:
@@ -157,6 +163,31 @@ def _cmd_experiments(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from .sweep import load_sweep, sweep
+
+    spec = load_sweep(args.file)
+    executor = None
+    if args.scheduler:
+        try:
+            from distributed import Client
+        except ImportError:
+            raise GaitoptError('--scheduler needs dask.distributed: python -m pip install "gaitopt[distributed]"') from None
+        executor = Client(args.scheduler)
+    result = sweep(spec, out=args.out, executor=executor, workers=args.workers, resume=not args.restart, progress=not args.quiet)
+    print(f"{result.n_tasks} tasks: {len(result.rows)} run now, {result.skipped} already in {result.path}, "
+          f"{result.failed} failed; {result.elapsed:.1f} s")
+    return 0
+
+
+def _cmd_atlas(args: argparse.Namespace) -> int:
+    from . import atlas
+
+    path = atlas.save(args.results, args.plot)
+    print(f"wrote {path}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="gaitopt",
@@ -197,6 +228,21 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("experiments", help="run the paper's Section 5 experiments and write their figures", epilog=EPILOG_EXPERIMENTS, formatter_class=raw)
     p.add_argument("--out", default="docs/figures", help="output folder (default docs/figures)")
     p.set_defaults(func=_cmd_experiments)
+
+    p = sub.add_parser("sweep", help="plan gaits over a grid of targets and parameters", epilog=EPILOG_SWEEP, formatter_class=raw)
+    p.add_argument("file", help="sweep file (TOML), e.g. problems/sweep_stretching.toml")
+    p.add_argument("--out", required=True, metavar="RESULTS", help="results file (JSON Lines), appended to")
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, metavar="N", help="local worker processes (default: all cores; 1 = serial)")
+    where.add_argument("--scheduler", metavar="ADDRESS", help="a dask.distributed scheduler address")
+    p.add_argument("--restart", action="store_true", help="discard RESULTS and run every task")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_sweep)
+
+    p = sub.add_parser("atlas", help="heat maps of a sweep's energy per unit distance", epilog=EPILOG_ATLAS, formatter_class=raw)
+    p.add_argument("results", help="results file written by gaitopt sweep")
+    p.add_argument("--plot", required=True, metavar="PNG", help="output figure")
+    p.set_defaults(func=_cmd_atlas)
     return parser
 
 

@@ -208,6 +208,7 @@ class Planner:
             check_controllability=False, verify_tolerance=verify_tolerance,
         )
         self._refined: Planner | None = None
+        self._use_refined = False
         self.transcription = Transcription(problem, self.intervals, self.degree, scheme)
         tr = self.transcription
         self._options = options
@@ -222,6 +223,16 @@ class Planner:
         self._last: _Attempt | None = None
         self._last_g_c: np.ndarray | None = None
         self.build_time = time.perf_counter() - t0
+
+    def reset(self) -> None:
+        """Forget the previous solution (no warm start) and return to the base mesh.
+
+        The built NLPs, including a refined mesh's, are kept. After ``reset`` a solve
+        depends only on its own arguments, not on what this planner solved before.
+        """
+        self._last, self._last_g_c, self._use_refined = None, None, False
+        if self._refined is not None:
+            self._refined.reset()
 
     # ------------------------------------------------------------------ solvers
     def _make_solver(self, warm: bool) -> ca.Function:
@@ -290,7 +301,7 @@ class Planner:
             which returns the gait with a failed ``status`` instead).
         """
         g_star = validate_target(target)
-        if self._refined is not None and initial_guess is None:
+        if self._use_refined and initial_guess is None:
             return self._refined.solve(g_star, throw=throw, starts=starts)  # this mesh proved too coarse
         count = self.starts if starts is None else starts
         if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 1:
@@ -388,6 +399,7 @@ class Planner:
                 self._refined = Planner(
                     self.problem.swimmer, intervals=2 * self.intervals, starts=1, refine=self.refine - 1, **self._settings
                 )
+            self._use_refined = True
             fine = self._refined.solve(g_star, initial_guess=failed_verification, throw=throw)
             stats = dict(fine.stats, refined_from=self.intervals, starts=len(attempts) + fine.stats["starts"])
             return replace(fine, stats=stats, solve_time=solve_time + fine.solve_time, build_time=self.build_time + fine.build_time)

@@ -1,0 +1,436 @@
+"""Sweeps: plan many gaits over a grid of targets, drag ratios, lengths and cycle counts.
+
+A sweep file (TOML) is a problem file whose ``[axes]`` table lists values to sweep::
+
+    model = "stretching"
+    [parameters]                 # fixed model parameters
+    length = 1.0
+    [axes]                       # each axis: a list, or {from, to, num}
+    x = { from = -0.04, to = 0.04, num = 3 }
+    y = [0.0, 0.03]
+    theta = [0.0]
+    drag_ratio = [1.5, 2.0]      # C_perp / C_par
+    cycles = [1, 4]
+    [gait]                       # fixed planning options, as in a problem file
+    duration = 1.0
+    [discretisation]
+    starts = 1
+    chunk = 8                    # neighbouring targets solved in sequence by one worker
+
+Tasks sharing everything but the target form a *group*; a worker builds one
+:class:`~gaitopt.Planner` per group and keeps it. Each group's targets are cut, in a
+snake order over the grid, into chunks that a worker solves in sequence, each warm-started
+from the previous one; every chunk starts from a :meth:`Planner.reset`, so the results do
+not depend on which worker ran what: serial, process-pool and Dask runs agree.
+
+Results are JSON Lines, one row per task, appended and flushed as soon as the task's chunk
+reports back; ``resume=True`` skips tasks already in the file. A failed task is a row with
+its error; it does not stop the sweep.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import multiprocessing
+import os
+import time
+import tomllib
+from concurrent.futures import Executor, Future, ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Iterator, Mapping, Sequence
+
+import numpy as np
+
+from .errors import GaitoptError, ProblemFileError
+from .numbers import parse_number
+
+TARGET_AXES = ("x", "y", "theta")
+OTHER_AXES = ("drag_ratio", "cycles")
+TOP_KEYS = ("model", "description", "variables", "parameters", "axes", "gait", "discretisation", "solver")
+DEFAULT_CHUNK = 8
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """A validated sweep (see :func:`load_sweep`)."""
+
+    path: str
+    model: str
+    parameters: Mapping[str, Any]
+    axes: Mapping[str, tuple[float, ...]]
+    planner_options: Mapping[str, Any]
+    chunk: int = DEFAULT_CHUNK
+    description: str = ""
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "model": self.model,
+            "parameters": dict(self.parameters),
+            "axes": {k: list(v) for k, v in self.axes.items()},
+            "planner_options": dict(self.planner_options),
+            "chunk": self.chunk,
+        }
+
+    @property
+    def n_tasks(self) -> int:
+        return int(np.prod([len(v) for v in self.axes.values()]))
+
+
+def _fail(path: str, msg: str) -> ProblemFileError:
+    return ProblemFileError(f"{path}: {msg}")
+
+
+def _axis_values(path: str, name: str, value: Any, variables: Mapping[str, float]) -> tuple[float, ...]:
+    if isinstance(value, dict):
+        keys = set(value)
+        if keys != {"from", "to", "num"}:
+            raise _fail(path, f"axis {name!r} as a table needs exactly the keys from, to, num; got {', '.join(sorted(keys))}")
+        lo = parse_number(value["from"], name=f"axes.{name}.from", variables=variables)
+        hi = parse_number(value["to"], name=f"axes.{name}.to", variables=variables)
+        num = value["num"]
+        if isinstance(num, bool) or not isinstance(num, int) or num < 1:
+            raise _fail(path, f"axes.{name}.num must be an integer >= 1, got {num!r}")
+        return tuple(float(v) for v in np.linspace(lo, hi, num))
+    if not isinstance(value, list):
+        raise _fail(path, f"axis {name!r} must be a list of values or a table {{from, to, num}}, got {value!r}")
+    if not value:
+        raise _fail(path, f"axis {name!r} is empty: give at least one value")
+    try:
+        return tuple(parse_number(v, name=f"axes.{name}", variables=variables) for v in value)
+    except GaitoptError as exc:
+        raise _fail(path, str(exc)) from None
+
+
+def load_sweep(path: str | Path) -> SweepSpec:
+    """Read and validate a sweep file; every key and axis is checked before any task runs.
+
+    Raises
+    ------
+    ProblemFileError
+        An unknown key or axis, an empty grid, a non-numeric value, or a planning option
+        that a problem file would reject (the message names the key).
+    """
+    from . import models
+    from .problemfile import load_problem
+
+    p = str(path)
+    try:
+        with open(path, "rb") as fh:
+            data = tomllib.load(fh)
+    except OSError as exc:
+        raise ProblemFileError(f"cannot read sweep file {p!r}: {exc.strerror}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise _fail(p, f"not valid TOML: {exc}") from None
+    for key in data:
+        if key not in TOP_KEYS:
+            raise _fail(p, f"unknown key {key!r} in the file; accepted: {', '.join(TOP_KEYS)}")
+    model = data.get("model")
+    if model not in models.available():
+        raise _fail(p, f"unknown or missing model {model!r}; available: {', '.join(models.available())}")
+    import inspect
+
+    numeric_params = [k for k in inspect.signature(getattr(models, model)).parameters if k not in ("c_par", "c_perp", "n", "frame_link", "name")]
+    accepted_axes = TARGET_AXES + OTHER_AXES + tuple(k for k in numeric_params if "range" not in k and k not in ("link_lengths", "reference_shape"))
+    variables: dict[str, float] = {}
+    for name, v in (data.get("variables") or {}).items():
+        variables[name] = parse_number(v, name=f"variables.{name}", variables=variables)
+    axes_in = data.get("axes")
+    if not isinstance(axes_in, dict) or not axes_in:
+        raise _fail(p, f"missing [axes]; accepted axes: {', '.join(accepted_axes)}")
+    axes: dict[str, tuple[float, ...]] = {}
+    for name, value in axes_in.items():
+        if name not in accepted_axes:
+            raise _fail(p, f"unknown axis {name!r}; accepted: {', '.join(accepted_axes)}")
+        axes[name] = _axis_values(p, name, value, variables)
+    for name in TARGET_AXES:
+        axes.setdefault(name, (0.0,))
+    if "cycles" in axes:
+        if any(c != int(c) or c < 1 for c in axes["cycles"]):
+            raise _fail(p, f"axes.cycles must be integers >= 1, got {axes['cycles']}")
+        if "cycles" in (data.get("gait") or {}):
+            raise _fail(p, "cycles is both an axis and a [gait] option; keep one")
+    disc = dict(data.get("discretisation") or {})
+    chunk = disc.pop("chunk", DEFAULT_CHUNK)
+    if isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1:
+        raise _fail(p, f"discretisation.chunk must be an integer >= 1, got {chunk!r}")
+    # Everything else is a problem file: validate it as one (target fixed to the first grid point).
+    problem_doc = {k: v for k, v in data.items() if k not in ("axes",)}
+    problem_doc["discretisation"] = disc
+    problem_doc["target"] = {"x": axes["x"][0], "y": axes["y"][0], "theta": axes["theta"][0]}
+    pb = _load_problem_text(p, problem_doc, load_problem)
+    params = dict(pb.parameters)
+    for name in axes:
+        if name in numeric_params:
+            params.pop(name, None)
+    spec = SweepSpec(p, model, params, axes, dict(pb.planner_options), chunk, str(data.get("description", "")))
+    for group in _groups(spec):  # every group's model must build (e.g. lengths inside the bounds)
+        try:
+            models.create(model, **_model_parameters(spec, group))
+        except GaitoptError as exc:
+            raise _fail(p, f"axes give an invalid model {dict(group)}: {exc}") from None
+    return spec
+
+
+def _load_problem_text(path: str, doc: dict[str, Any], load_problem: Callable[..., Any]) -> Any:
+    import tempfile
+
+    with tempfile.NamedTemporaryFile("w", suffix=".toml", delete=False) as fh:
+        fh.write(_to_toml(doc))
+        tmp = fh.name
+    try:
+        return load_problem(tmp)
+    except ProblemFileError as exc:
+        raise ProblemFileError(str(exc).replace(tmp, path)) from None
+    finally:
+        os.unlink(tmp)
+
+
+def _to_toml(doc: Mapping[str, Any]) -> str:
+    """Minimal TOML writer for the problem-file subset (scalars, lists, inline tables)."""
+    def value(v: Any) -> str:
+        if isinstance(v, bool):
+            return "true" if v else "false"
+        if isinstance(v, (int, float)):
+            return repr(v)
+        if isinstance(v, str):
+            return json.dumps(v)
+        if isinstance(v, list):
+            return "[" + ", ".join(value(x) for x in v) + "]"
+        if isinstance(v, dict):
+            return "{ " + ", ".join(f"{k} = {value(x)}" for k, x in v.items()) + " }"
+        raise TypeError(v)
+
+    lines, tables = [], []
+    for k, v in doc.items():
+        (tables if isinstance(v, dict) else lines).append((k, v))
+    out = [f"{k} = {value(v)}" for k, v in lines]
+    for k, v in tables:
+        out.append(f"[{k}]")
+        out += [f"{kk} = {value(vv)}" for kk, vv in v.items()]
+    return "\n".join(out) + "\n"
+
+
+# ----------------------------------------------------------------------------- tasks
+def _groups(spec: SweepSpec) -> list[tuple[tuple[str, float], ...]]:
+    names = [n for n in spec.axes if n not in TARGET_AXES]
+    return [tuple(zip(names, vals)) for vals in itertools.product(*(spec.axes[n] for n in names))]
+
+
+def _model_parameters(spec: SweepSpec, group: Sequence[tuple[str, float]]) -> dict[str, Any]:
+    params = dict(spec.parameters)
+    for name, v in group:
+        if name == "drag_ratio":
+            params["c_perp"] = v * float(params.get("c_par", 1.0))
+        elif name != "cycles":
+            params[name] = v
+    return params
+
+
+def _task_id(model: str, params: Mapping[str, Any], cycles: int, target: Sequence[float], options: Mapping[str, Any]) -> str:
+    key = json.dumps([model, params, cycles, [round(float(t), 12) for t in target], options], sort_keys=True, default=list)
+    return hashlib.sha1(key.encode()).hexdigest()[:16]
+
+
+def _snake(xs: Sequence[float], ys: Sequence[float], ts: Sequence[float]) -> Iterator[tuple[float, float, float]]:
+    """Grid points in boustrophedon order, so that consecutive targets are neighbours."""
+    k = 0
+    for it, t in enumerate(ts):
+        rows = ys if it % 2 == 0 else ys[::-1]
+        for y in rows:
+            cols = xs if k % 2 == 0 else xs[::-1]
+            k += 1
+            for x in cols:
+                yield (x, y, t)
+
+
+def tasks(spec: SweepSpec) -> list[dict[str, Any]]:
+    """Every task of the sweep, grouped and in chunk order; each has an ``id`` and a ``chunk`` index."""
+    out = []
+    chunk_index = 0
+    for group in _groups(spec):
+        params = _model_parameters(spec, group)
+        cycles = int(dict(group).get("cycles", spec.planner_options.get("cycles", 1)))
+        opts = {k: v for k, v in spec.planner_options.items() if k != "cycles"}
+        targets = list(_snake(spec.axes["x"], spec.axes["y"], spec.axes["theta"]))
+        for start in range(0, len(targets), spec.chunk):
+            for target in targets[start : start + spec.chunk]:
+                out.append(dict(
+                    id=_task_id(spec.model, params, cycles, target, opts), chunk=chunk_index, model=spec.model,
+                    parameters=params, drag_ratio=float(params.get("c_perp", 2.0)) / float(params.get("c_par", 1.0)),
+                    cycles=cycles, x=target[0], y=target[1], theta=target[2],
+                ))
+            chunk_index += 1
+    return out
+
+
+# ----------------------------------------------------------------------------- workers
+_PLANNERS: dict[str, Any] = {}  # per worker process: one Planner per group, reused across chunks
+
+
+def run_chunk(model: str, params: Mapping[str, Any], cycles: int, options: Mapping[str, Any], chunk: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
+    """Solve one chunk of targets of one group, in order, warm-starting each from the last."""
+    from . import models
+    from .planner import Planner
+
+    key = json.dumps([model, params, cycles, options], sort_keys=True, default=list)
+    rows = []
+    planner, error = _PLANNERS.get(key), None
+    if planner is None:
+        try:
+            planner = _PLANNERS[key] = Planner(models.create(model, **params), cycles=cycles, **options)
+        except GaitoptError as exc:
+            error = f"{type(exc).__name__}: {exc}"
+    if planner is not None:
+        planner.reset()
+    for task in chunk:
+        row = dict(task)
+        row.pop("chunk", None)
+        t = time.perf_counter()
+        if planner is None:
+            row.update(status="error", error=error)
+        else:
+            try:
+                gait = planner.solve((task["x"], task["y"], task["theta"]), throw=False)
+                v = gait.verification
+                dist = float(np.hypot(task["x"], task["y"])) or abs(task["theta"])
+                row.update(
+                    status=gait.status.value, energy=gait.energy, energy_per_distance=(gait.energy / dist) if dist else None,
+                    pose_error=v.pose_error_norm, loop_closure=v.loop_closure, iterations=gait.iterations,
+                    intervals=gait.intervals, solve_time=gait.solve_time, build_time=planner.build_time, error=None,
+                )
+            except GaitoptError as exc:
+                row.update(status="error", error=f"{type(exc).__name__}: {exc}")
+        row.update(wall_time=time.perf_counter() - t, worker=os.getpid())
+        rows.append(row)
+    return rows
+
+
+# ----------------------------------------------------------------------------- driver
+@dataclass(frozen=True)
+class SweepResult:
+    """What :func:`sweep` did: the results file, its rows, and counts."""
+
+    path: Path
+    rows: tuple[dict[str, Any], ...] = field(repr=False)
+    n_tasks: int
+    skipped: int  # already in the file (resume)
+    failed: int
+    elapsed: float
+
+
+def read_results(path: str | Path) -> list[dict[str, Any]]:
+    """Rows of a results file (a line cut short by an interruption is ignored)."""
+    rows = []
+    p = Path(path)
+    if not p.exists():
+        return rows
+    for line in p.read_text().splitlines():
+        try:
+            rows.append(json.loads(line))
+        except json.JSONDecodeError:
+            continue
+    return rows
+
+
+def _executor(executor: Any, workers: int | None) -> tuple[Executor | None, bool]:
+    if executor is None:
+        n = os.cpu_count() or 1 if workers is None else workers
+        if n <= 1:
+            return None, False
+        return ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("spawn")), True
+    if hasattr(executor, "get_executor") and hasattr(executor, "scheduler_info"):  # a dask.distributed Client
+        return executor.get_executor(), False
+    if isinstance(executor, Executor):
+        return executor, False
+    raise GaitoptError(f"executor must be a concurrent.futures.Executor or a dask.distributed Client, got {type(executor).__name__}")
+
+
+def sweep(
+    spec: SweepSpec | str | Path,
+    *,
+    out: str | Path,
+    executor: Any = None,
+    workers: int | None = None,
+    resume: bool = True,
+    progress: bool = True,
+    callback: Callable[[dict[str, Any]], None] | None = None,
+) -> SweepResult:
+    """Run a sweep, appending one JSON line per finished task to ``out``.
+
+    Parameters
+    ----------
+    spec
+        A :class:`SweepSpec` or the path of a sweep file.
+    out
+        Results file (JSON Lines).
+    executor
+        ``None`` for a local process pool of ``workers`` processes (default: all cores;
+        ``workers=1`` runs in this process), a ``concurrent.futures.Executor``, or a
+        ``dask.distributed.Client`` (``pip install "gaitopt[distributed]"``).
+    resume
+        Skip tasks whose id is already in ``out``.
+    progress
+        Show a tqdm progress bar with tasks done, failures and ETA.
+    callback
+        Called with each row right after it is written (raising in it stops the sweep;
+        everything written so far stays).
+    """
+    spec = spec if isinstance(spec, SweepSpec) else load_sweep(spec)
+    out = Path(out)
+    all_tasks = tasks(spec)
+    done = {r.get("id") for r in read_results(out)} if resume else set()
+    if not resume and out.exists():
+        out.unlink()
+    todo = [t for t in all_tasks if t["id"] not in done]
+    chunks: dict[int, list[dict[str, Any]]] = {}
+    for t in todo:
+        chunks.setdefault(t["chunk"], []).append(t)
+    opts = {k: v for k, v in spec.planner_options.items() if k != "cycles"}
+    t0 = time.perf_counter()
+    written: list[dict[str, Any]] = []
+    failed = 0
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(all_tasks), initial=len(all_tasks) - len(todo), unit="plan", desc="sweep")
+    pool, owned = _executor(executor, workers)
+    try:
+        with out.open("a") as fh:
+            def record(rows: list[dict[str, Any]]) -> None:
+                nonlocal failed
+                for row in rows:
+                    fh.write(json.dumps(row) + "\n")
+                    fh.flush()
+                    written.append(row)
+                    failed += row["status"] != "optimal"
+                    if bar is not None:
+                        bar.update(1)
+                        bar.set_postfix(failed=failed)
+                    if callback is not None:
+                        callback(row)
+
+            def args(c: list[dict[str, Any]]) -> tuple[Any, ...]:
+                return (spec.model, c[0]["parameters"], c[0]["cycles"], opts, c)
+
+            if pool is None:
+                for c in chunks.values():
+                    record(run_chunk(*args(c)))
+            else:
+                futures: list[Future] = [pool.submit(run_chunk, *args(c)) for c in chunks.values()]
+                try:
+                    for f in as_completed(futures):
+                        record(f.result())
+                except BaseException:
+                    for f in futures:
+                        f.cancel()
+                    raise
+    finally:
+        if bar is not None:
+            bar.close()
+        if owned and pool is not None:
+            pool.shutdown(wait=True, cancel_futures=True)
+    return SweepResult(out, tuple(written), len(all_tasks), len(all_tasks) - len(todo), failed, time.perf_counter() - t0)

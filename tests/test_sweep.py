@@ -1,0 +1,141 @@
+"""Sweeps: identical results serially, on a process pool and on Dask; interruption and resume; validation."""
+
+import json
+from concurrent.futures import ProcessPoolExecutor
+import multiprocessing
+
+import numpy as np
+import pytest
+
+from gaitopt import errors
+from gaitopt.cli import main
+from gaitopt.sweep import load_sweep, read_results, sweep
+
+SPEC = """
+model = "purcell"
+[axes]
+x = [0.01, 0.02]
+y = [-0.005, 0.0, 0.005]
+drag_ratio = [1.5, 2.0]
+[gait]
+cycles = 1
+[discretisation]
+intervals = 30
+starts = 1
+chunk = 3
+"""
+
+
+@pytest.fixture()
+def spec_file(tmp_path):
+    path = tmp_path / "sweep.toml"
+    path.write_text(SPEC)
+    return path
+
+
+def by_id(rows):
+    return {r["id"]: r for r in rows}
+
+
+@pytest.fixture(scope="module")
+def serial(tmp_path_factory):
+    d = tmp_path_factory.mktemp("serial")
+    (d / "s.toml").write_text(SPEC)
+    return sweep(d / "s.toml", out=d / "serial.jsonl", workers=1, progress=False)
+
+
+def _same(a, b):
+    a, b = by_id(a), by_id(b)
+    assert a.keys() == b.keys() and len(a) == 12
+    for k in a:
+        assert a[k]["status"] == b[k]["status"]
+        assert a[k]["energy"] == pytest.approx(b[k]["energy"], abs=1e-8, rel=1e-8)
+
+
+def test_serial_sweep(serial):
+    assert serial.n_tasks == 12 and serial.failed == 0 and len(serial.rows) == 12
+    rows = read_results(serial.path)
+    assert all(r["status"] == "optimal" and r["pose_error"] < 1e-6 for r in rows)
+    assert {r["drag_ratio"] for r in rows} == {1.5, 2.0}
+    assert {(r["x"], r["y"]) for r in rows} == {(x, y) for x in (0.01, 0.02) for y in (-0.005, 0.0, 0.005)}
+
+
+def test_process_pool_gives_the_same_results(serial, spec_file, tmp_path):
+    with ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn")) as pool:
+        res = sweep(spec_file, out=tmp_path / "pool.jsonl", executor=pool, progress=False)
+    _same(serial.rows, read_results(res.path))
+    assert len({r["worker"] for r in res.rows}) >= 1
+
+
+def test_dask_local_cluster_gives_the_same_results(serial, spec_file, tmp_path):
+    distributed = pytest.importorskip("distributed")  # installed by the test extra
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        with distributed.Client(cluster) as client:
+            res = sweep(spec_file, out=tmp_path / "dask.jsonl", executor=client, progress=False)
+    _same(serial.rows, read_results(res.path))
+
+
+def test_interrupted_sweep_keeps_finished_tasks_and_resumes(serial, spec_file, tmp_path):
+    out = tmp_path / "partial.jsonl"
+    seen = []
+
+    def stop_after_five(row):
+        seen.append(row["id"])
+        if len(seen) == 5:
+            raise KeyboardInterrupt  # the user presses Ctrl-C
+
+    with pytest.raises(KeyboardInterrupt):
+        sweep(spec_file, out=out, workers=1, progress=False, callback=stop_after_five)
+    kept = read_results(out)
+    assert [r["id"] for r in kept] == seen  # every finished task is in the file
+    ran = []
+    res = sweep(spec_file, out=out, workers=1, progress=False, callback=lambda r: ran.append(r["id"]))
+    assert res.skipped == 5 and len(ran) == 7 and not set(ran) & set(seen)  # nothing redone
+    _same(serial.rows, read_results(out))
+
+
+def test_truncated_last_line_is_ignored(serial, spec_file, tmp_path):
+    out = tmp_path / "cut.jsonl"
+    rows = read_results(serial.path)
+    out.write_text("".join(json.dumps(r) + "\n" for r in rows[:4]) + '{"id": "abc", "sta')
+    res = sweep(spec_file, out=out, workers=1, progress=False)
+    assert res.skipped == 4 and len(res.rows) == 8
+
+
+def test_a_failing_task_is_recorded_and_does_not_stop_the_sweep(tmp_path):
+    path = tmp_path / "s.toml"
+    path.write_text(SPEC.replace("x = [0.01, 0.02]", "x = [0.01, 3.0]").replace("starts = 1", "starts = 1\nrefine = 0")
+                    + "[solver]\nmax_iter = 40\n")
+    res = sweep(path, out=tmp_path / "f.jsonl", workers=1, progress=False)
+    rows = read_results(res.path)
+    assert len(rows) == 12 and res.failed >= 1
+    assert {r["status"] for r in rows if r["x"] == 3.0} <= {"not_converged", "verification_failed", "error"}
+
+
+@pytest.mark.parametrize(
+    "change, match",
+    [
+        (("drag_ratio = [1.5, 2.0]", "colour = [1, 2]"), "unknown axis 'colour'; accepted: x, y, theta, drag_ratio, cycles"),
+        (("x = [0.01, 0.02]", "x = []"), "axis 'x' is empty"),
+        (("x = [0.01, 0.02]", 'x = ["far"]'), "unknown name 'far'"),
+        (("x = [0.01, 0.02]", "x = { from = 0, to = 1 }"), "needs exactly the keys from, to, num"),
+        (("[gait]", "[gait]\nspeed = 1"), "unknown key 'speed' in \\[gait\\]"),
+        (("model = \"purcell\"", "model = \"purcell\"\nextra = 1"), "unknown key 'extra' in the file"),
+    ],
+)
+def test_bad_sweep_files_are_rejected_before_any_task(tmp_path, change, match):
+    path = tmp_path / "bad.toml"
+    path.write_text(SPEC.replace(*change))
+    with pytest.raises(errors.ProblemFileError, match=match):
+        load_sweep(path)
+
+
+def test_cli_sweep_and_atlas(serial, spec_file, tmp_path, capsys):
+    out = tmp_path / "cli.jsonl"
+    out.write_text(serial.path.read_text())
+    assert main(["sweep", str(spec_file), "--out", str(out), "--workers", "1", "--quiet"]) == 0
+    assert "12 already in" in capsys.readouterr().out  # resumed: nothing to do
+    png = tmp_path / "atlas.png"
+    assert main(["atlas", str(out), "--plot", str(png)]) == 0
+    assert png.stat().st_size > 5000
+    assert main(["sweep", str(tmp_path / "missing.toml"), "--out", str(out)]) == 2
