@@ -27,8 +27,8 @@ EPILOG_PLAN = (
 EPILOG_VERIFY = "example:\n  gaitopt verify lateral.json\nexit code 0 when the gait passes, 1 when it does not"
 EPILOG_EXPERIMENTS = "example:\n  gaitopt experiments --out docs/figures"
 EPILOG_SWEEP = (
-    "examples:\n  gaitopt sweep problems/sweep_stretching.toml --out atlas.jsonl --workers 2\n"
-    "  gaitopt sweep problems/sweep_stretching.toml --out atlas.jsonl --scheduler tcp://127.0.0.1:8786\n"
+    "examples:\n  gaitopt sweep problems/sweeps/stretching_atlas.toml --out atlas.jsonl --workers 2\n"
+    "  gaitopt sweep problems/sweeps/stretching_atlas.toml --out atlas.jsonl --scheduler tcp://127.0.0.1:8786\n"
     "an interrupted sweep resumes where it stopped (pass --restart to start over)"
 )
 EPILOG_ATLAS = "example:\n  gaitopt atlas atlas.jsonl --plot atlas.png"

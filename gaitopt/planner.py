@@ -185,11 +185,9 @@ class Planner:
             raise InputError(f"unknown scheme {scheme!r}; accepted: {', '.join(SCHEMES)}")
         if not (isinstance(verify_tolerance, (int, float)) and verify_tolerance > 0):
             raise InputError(f"verify_tolerance must be a positive number, got {verify_tolerance!r}")
-        options = dict(_IPOPT_DEFAULTS)
-        if solver_options is not None:
-            if not isinstance(solver_options, Mapping):
-                raise InputError(f"solver_options must be a mapping of IPOPT options, got {solver_options!r}")
-            options.update(solver_options)
+        if solver_options is not None and not isinstance(solver_options, Mapping):
+            raise InputError(f"solver_options must be a mapping of IPOPT options, got {solver_options!r}")
+        options = dict(solver_options or {})
         if check_controllability:
             report = controllability(swimmer, at=problem.nominal_start, check_bounds=False)
             if not report.gait_controllable:
@@ -236,9 +234,8 @@ class Planner:
 
     # ------------------------------------------------------------------ solvers
     def _make_solver(self, warm: bool) -> ca.Function:
-        opts = dict(self._options)
-        if warm:
-            opts.update({k: v for k, v in _WARM.items() if k not in self._options})
+        # precedence: the user's options, then the warm-start options, then gaitopt's defaults
+        opts = {**_IPOPT_DEFAULTS, **(_WARM if warm else {}), **self._options}
         nlp_opts: dict[str, Any] = {"ipopt": opts, "print_time": False, "error_on_fail": False}
         nlp_opts["jac_g"] = self._jacobian
         if self._hessian is not None:

@@ -28,6 +28,7 @@ twice through the MX graph.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from typing import Callable
 
@@ -37,6 +38,12 @@ import numpy as np
 from . import se2
 from .collocation import Basis, basis
 from .problem import PlanningProblem
+
+# CasADi's map may evaluate the per-interval functions on several threads (GAITOPT_THREADS).
+# Off by default: it speeds the Hessian of large meshes by ~1.5x on 2 cores, but slows small
+# problems and oversubscribes the cores under process-level parallelism (sweeps).
+_THREADS = max(1, int(os.environ.get("GAITOPT_THREADS", "1")))
+_PARALLEL: tuple = ("thread", _THREADS) if _THREADS > 1 else ()
 
 
 @dataclass(frozen=True)
@@ -114,7 +121,7 @@ class Transcription:
             energy,
             effort,
             null_effort,
-            ca.vec(ca.mtimes(S, b.bernstein)),  # n x (d+1) Bernstein coefficients of s
+            ca.vec(ca.mtimes(S, b.bernstein[:, 1:-1])),  # interior Bernstein coefficients of s (the end ones are node values)
             ca.vec(ca.mtimes(S, b.bernstein_rate) / h),  # n x d Bernstein coefficients of ds/dtau
         ]
         return ca.Function(
@@ -137,7 +144,7 @@ class Transcription:
         else:
             s0, k = p[k : k + n], k + n
         T = w[L.duration_index] if pb.free_duration else p[k]
-        out = self.interval_function.map(N)(S, G, Xi)
+        out = self.interval_function.map(N, *_PARALLEL)(S, G, Xi)
         res, s_end, g_end, energy, effort, null_effort, bern, rate = out
         first = [r * (d + 1) for r in range(N)]
         S0, G0 = S[:, first], G[:, first]
@@ -152,8 +159,8 @@ class Transcription:
         ]
         n_eq = sum(e.numel() for e in eqs)
         ineqs = [ca.vec(bern)]
-        lbg = [np.zeros(n_eq), np.tile(pb.lower, (d + 1) * N)]
-        ubg = [np.zeros(n_eq), np.tile(pb.upper, (d + 1) * N)]
+        lbg = [np.zeros(n_eq), np.tile(pb.lower, (d - 1) * N)]
+        ubg = [np.zeros(n_eq), np.tile(pb.upper, (d - 1) * N)]
         bounded = np.flatnonzero(np.isfinite(pb.max_rate))
         if bounded.size:
             rate_b = ca.reshape(rate, n, d * N)[bounded.tolist(), :]  # ds/dtau = T u
@@ -237,7 +244,7 @@ class Transcription:
         sparsity = ca.Sparsity(m * N, L.n_x, colind.tolist(), R[order].tolist())
         w = ca.MX.sym("x", L.n_x)
         p = ca.MX.sym("p", L.n_p)
-        blocks = local.map(N)(*self._mx_blocks(w))
+        blocks = local.map(N, *_PARALLEL)(*self._mx_blocks(w))
         J_res = ca.MX(sparsity, ca.vec(blocks)[order.tolist()])
         wl, pl = ca.SX.sym("w", L.n_x), ca.SX.sym("p", L.n_p)
         lin = self._linear_constraints.expand()(wl, pl)
@@ -279,7 +286,7 @@ class Transcription:
         scale = {"energy": (1, 0, pb.regularization_weight), "effort": (0, 1, 0), "time": (0, 0, 0)}[pb.objective]
         wts = ca.vertcat(*[lam_f * c / T for c in scale])
         lam_res = ca.reshape(lam_g[: 6 * d * N], 6 * d, N)
-        blocks = local.map(N)(*self._mx_blocks(w), lam_res, ca.repmat(wts, 1, N))
+        blocks = local.map(N, *_PARALLEL)(*self._mx_blocks(w), lam_res, ca.repmat(wts, 1, N))
         nz = ca.vec(blocks)[order.tolist()]
         Hg = ca.MX(sparsity, nz)
         return ca.Function("hessian_of_lagrangian", [w, p, lam_f, lam_g], [Hg], ["x", "p", "lam_f", "lam_g"], ["triu_hess"])

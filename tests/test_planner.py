@@ -95,8 +95,11 @@ def test_stretching_forward_gait(gaits):
 
 def test_energy_scales_as_one_over_duration():
     # Without rate bounds the path is only reparametrised: E(T) = E(1) / T.
+    # (each duration is seeded with the T = 1 gait, so all three reach the same local optimum)
     sw = models.stretching()
-    e = {T: plan(sw, TARGETS["combined"], duration=T, starts=2).energy for T in (0.5, 1.0, 2.0)}
+    g1 = plan(sw, TARGETS["combined"], starts=2)
+    e = {T: plan(sw, TARGETS["combined"], duration=T, initial_guess=g1, starts=1).energy for T in (0.5, 2.0)}
+    e[1.0] = g1.energy
     assert e[0.5] == pytest.approx(2 * e[1.0], rel=1e-6)
     assert e[2.0] == pytest.approx(e[1.0] / 2, rel=1e-6)
 
