@@ -101,8 +101,9 @@ def numpy_connection_and_metric(model: str, s: np.ndarray, c_par: float = 1.0, c
     A = -np.linalg.solve(R, V)
     return A, W + V.T @ A
 
-CASES = [("stretching", (0.05, 0.0, 0.0)), ("stretching", (0.03, -0.02, 0.15)), ("sliding", (0.03, 0.0, 0.0)),
-     ("growing", (0.05, 0.0, 0.0)), ("telescopic", (0.03, -0.02, 0.15))]
+# Small targets, which square loops reach inside the bounds, and larger ones, which they cannot.
+CASES = [("stretching", (0.01, 0.0, 0.0)), ("stretching", (0.05, 0.0, 0.0)), ("stretching", (0.03, -0.02, 0.15)),
+         ("sliding", (0.005, 0.0, 0.0)), ("growing", (0.01, 0.0, 0.0)), ("telescopic", (0.006, -0.004, 0.03))]
 T = 1.0
 
 
@@ -310,7 +311,26 @@ def main() -> None:
           f"{all(r['scipy']['time'] / r['gaitopt_time_1'] >= 20 for r in rows)}; energy no higher than scipy's: "
           f"{all(r['gaitopt_energy'] <= r['scipy']['energy'] * (1 + 1e-6) for r in rows)}; lower than the loops' for every target: "
           f"{all(r['gaitopt_energy'] < r['loops']['energy'] for r in rows)}.", "",
-          "## Scaling", "",
+          "## Where gaitopt falls short, and why", ""]
+    short = []
+    for r in rows:
+        sp, lp = r["scipy"], r["loops"]
+        if r["gaitopt_error"] >= 1e-6:
+            short.append(f"- {r['model']} {tuple(r['target'])}: gaitopt's verified pose error {r['gaitopt_error']:.1e} misses 1e-6.")
+        if sp["time"] / r["gaitopt_time_1"] < 20:
+            short.append(f"- {r['model']} {tuple(r['target'])}: only {sp['time'] / r['gaitopt_time_1']:.1f}x faster than scipy "
+                         f"(scipy took {sp['time']:.1f} s, {sp['evaluations']} integrations).")
+        if r["gaitopt_energy"] > sp["energy"] * (1 + 1e-6):
+            short.append(f"- {r['model']} {tuple(r['target'])}: scipy found a cheaper gait ({sp['energy']:.4g} vs {r['gaitopt_energy']:.4g}); "
+                         "both are local optima, and gaitopt's starts did not reach scipy's basin.")
+        if not lp["corrected"] or not lp["in_bounds"]:
+            short.append(f"- loops, {r['model']} {tuple(r['target'])}: the square-loop construction "
+                         f"{'did not reach the target (error ' + format(lp['pose_error'], '.1e') + ')' if not lp['corrected'] else 'reached the target'}"
+                         + (" and leaves the shape bounds: square loops large enough for this target exceed the box"
+                            if not lp["in_bounds"] else ": the damped Newton correction stalled")
+                         + ", so its energy is not a like-for-like comparison.")
+    L += short or ["- Nowhere in this run."]
+    L += ["", "## Scaling", "",
           "| N (stretching) | solve [s] | iterations | status |", "|---|---|---|---|"]
     L += [f"| {m['N']} | {m['time']:.3f} | {m['iterations']} | {m['status']} |" for m in sc["mesh"]]
     L += ["", f"log-log slope of solve time against N: {sc['mesh_slope']:.2f} ({sc['mesh_slope_per_iteration']:.2f} per IPOPT iteration)", "",

@@ -13,7 +13,6 @@ Run:  python benchmarks/plan_speed.py
 from __future__ import annotations
 
 import json
-import resource
 import statistics
 import subprocess
 import sys

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 import gaitopt
-from gaitopt.sweep import load_sweep, sweep
+from gaitopt.sweeps import load_sweep, sweep
 
 SPEC = """
 model = "stretching"

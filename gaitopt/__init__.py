@@ -6,7 +6,9 @@ Three questions, one model:
 * How should it move?  :class:`Planner`, :func:`plan` (direct collocation + IPOPT).
 * Is that answer true?  :func:`verify` re-integrates a :class:`Gait` independently.
 
-Models live in :mod:`gaitopt.models`; SE(2) helpers in :mod:`gaitopt.se2`.
+Problem files: :func:`load_problem`, :func:`solve_problem`; grids of plans: :func:`sweep`.
+Models live in :mod:`gaitopt.models`; SE(2) helpers in :mod:`gaitopt.se2`; figures in
+:mod:`gaitopt.plot`.
 """
 
 from . import models, se2
@@ -24,6 +26,8 @@ from .errors import (
 from .gait import Gait, Status
 from .lie import bracket, bracket_function, brackets
 from .planner import Planner, plan
+from .problemfile import Problem, load_problem, solve_problem
+from .sweeps import SweepResult, SweepSpec, load_sweep, sweep
 from .verification import Verification, verify
 
 __version__ = "0.1.0"
@@ -46,6 +50,13 @@ __all__ = [
     "Status",
     "verify",
     "Verification",
+    "Problem",
+    "load_problem",
+    "solve_problem",
+    "sweep",
+    "load_sweep",
+    "SweepSpec",
+    "SweepResult",
     "GaitoptError",
     "InputError",
     "ModelError",

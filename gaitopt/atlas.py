@@ -9,7 +9,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from .errors import InputError
-from .sweep import read_results
+from .sweeps import read_results
 
 
 def figure(rows: Sequence[dict[str, Any]], *, value: str = "energy_per_distance") -> Figure:

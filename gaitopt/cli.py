@@ -164,7 +164,7 @@ def _cmd_experiments(args: argparse.Namespace) -> int:
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
-    from .sweep import load_sweep, sweep
+    from .sweeps import load_sweep, sweep
 
     spec = load_sweep(args.file)
     executor = None

@@ -149,7 +149,7 @@ def ranked_loops(pb: PlanningProblem, s0: np.ndarray, g_c: np.ndarray, count: in
         scored.append((float(d1 @ direction / n1), loop, n1))
     scored.sort(key=lambda t: -t[0])
     out = []
-    for score, loop, n1 in scored[: max(count, 1)]:
+    for _score, loop, n1 in scored[: max(count, 1)]:
         d2 = _normalised(pb, se2.log(displacement(pb, s0, loop.scaled(r0 / 2))))
         n2 = max(np.linalg.norm(d2), 1e-300)
         order = float(np.clip(np.log2(n1 / n2), 1.5, 3.5))

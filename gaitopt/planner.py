@@ -394,10 +394,10 @@ class Planner:
             self._last, self._last_g_c = converged[0], cycle_displacement(g_star, self.problem.cycles)  # best warm start here
             if self._refined is None:
                 self._refined = Planner(
-                    self.problem.swimmer, intervals=2 * self.intervals, starts=1, refine=self.refine - 1, **self._settings
+                    self.problem.swimmer, intervals=2 * self.intervals, starts=self.starts, refine=self.refine - 1, **self._settings
                 )
             self._use_refined = True
-            fine = self._refined.solve(g_star, initial_guess=failed_verification, throw=throw)
+            fine = self._refined.solve(g_star, initial_guess=failed_verification, throw=throw, starts=1)
             stats = dict(fine.stats, refined_from=self.intervals, starts=len(attempts) + fine.stats["starts"])
             return replace(fine, stats=stats, solve_time=solve_time + fine.solve_time, build_time=self.build_time + fine.build_time)
         if failed_verification is not None:

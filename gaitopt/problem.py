@@ -16,7 +16,7 @@ from typing import Any, Literal, Sequence, Union
 import numpy as np
 
 from . import se2
-from .body import Swimmer
+from .body import Swimmer, check_positive
 from .errors import InputError
 
 Objective = Literal["energy", "effort", "time"]
@@ -75,16 +75,6 @@ class PlanningProblem:
         return float(self.duration)
 
 
-def _positive(name: str, value: Any) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise InputError(f"{name} must be a positive number, got {value!r}") from None
-    if not (np.isfinite(v) and v > 0):
-        raise InputError(f"{name} must be a positive finite number, got {value!r}")
-    return v
-
-
 def _bounds(sw: Swimmer, value: Any, default: np.ndarray, name: str) -> np.ndarray:
     if value is None:
         return np.array(default, dtype=float)
@@ -101,11 +91,11 @@ def _rates(sw: Swimmer, max_rate: Any) -> np.ndarray:
     if max_rate is None:
         return np.array([np.inf if r is None else r for r in sw.max_rate], dtype=float)
     if np.isscalar(max_rate):
-        return np.full(sw.n_shape, _positive("max_rate", max_rate))
+        return np.full(sw.n_shape, check_positive("max_rate", max_rate))
     rates = list(max_rate)
     if len(rates) != sw.n_shape:
         raise InputError(f"max_rate must be a number or {sw.n_shape} entries ({', '.join(sw.shape_names)}), got {max_rate!r}")
-    return np.array([np.inf if r is None else _positive(f"max_rate of {n}", r) for n, r in zip(sw.shape_names, rates)])
+    return np.array([np.inf if r is None else check_positive(f"max_rate of {n}", r) for n, r in zip(sw.shape_names, rates)])
 
 
 def make_problem(
@@ -144,12 +134,12 @@ def make_problem(
     if isinstance(duration, (list, tuple, np.ndarray)):
         if len(duration) != 2:
             raise InputError(f"duration must be a number or a range (T_min, T_max), got {duration!r}")
-        lo_t, hi_t = _positive("duration T_min", duration[0]), _positive("duration T_max", duration[1])
+        lo_t, hi_t = check_positive("duration T_min", duration[0]), check_positive("duration T_max", duration[1])
         if lo_t >= hi_t:
             raise InputError(f"duration range must have T_min < T_max, got {duration!r}")
         dur: float | tuple[float, float] = (lo_t, hi_t)
     else:
-        dur = _positive("duration", duration)
+        dur = check_positive("duration", duration)
     lo = _bounds(swimmer, lower, swimmer.lower, "lower")
     hi = _bounds(swimmer, upper, swimmer.upper, "upper")
     for i, name in enumerate(swimmer.shape_names):

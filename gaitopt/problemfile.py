@@ -133,14 +133,22 @@ def load_problem(path: str | Path) -> Problem:
         The file cannot be read, is not TOML, or has an unknown key, a missing key or a
         bad value (the message names the key and what is accepted).
     """
-    p = str(path)
+    return parse_problem(read_toml(path, "problem"), str(path))
+
+
+def read_toml(path: str | Path, kind: str) -> dict[str, Any]:
+    """The TOML document at ``path``, or a :class:`ProblemFileError` saying why not."""
     try:
         with open(path, "rb") as fh:
-            data = tomllib.load(fh)
+            return tomllib.load(fh)
     except OSError as exc:
-        raise ProblemFileError(f"cannot read problem file {p!r}: {exc.strerror}") from None
+        raise ProblemFileError(f"cannot read {kind} file {str(path)!r}: {exc.strerror}") from None
     except tomllib.TOMLDecodeError as exc:
-        raise _fail(p, f"not valid TOML: {exc}") from None
+        raise _fail(str(path), f"not valid TOML: {exc}") from None
+
+
+def parse_problem(data: Mapping[str, Any], p: str) -> Problem:
+    """Validate a parsed problem document (``p`` names it in error messages)."""
     _check_keys(p, data, TOP_KEYS, "the file")
     if "model" not in data:
         raise _fail(p, f"missing key 'model'; one of: {', '.join(models.available())}")

@@ -261,7 +261,7 @@ class Transcription:
         pb, L, F = self.problem, self.layout, self.interval_function
         if pb.free_duration:
             return None
-        n, N, d = L.n, L.intervals, L.degree
+        N, d = L.intervals, L.degree
         S, G, Xi, z = self._interval_symbols()
         lam = ca.SX.sym("lam", 6 * d)
         weights = ca.SX.sym("weights", 3)  # multipliers of energy, effort, null effort

@@ -172,7 +172,9 @@ def test_save_load_round_trip(gaits, tmp_path):
 
 def test_gait_is_immutable(gaits):
     g = gaits("stretching", "x", 1)
-    with pytest.raises(Exception):
+    import dataclasses
+
+    with pytest.raises(dataclasses.FrozenInstanceError):
         g.energy = 0.0
     with pytest.raises(ValueError):
         g.node_shapes[0, 0, 0] = 1.0

@@ -4,12 +4,11 @@ import json
 from concurrent.futures import ProcessPoolExecutor
 import multiprocessing
 
-import numpy as np
 import pytest
 
 from gaitopt import errors
 from gaitopt.cli import main
-from gaitopt.sweep import load_sweep, read_results, sweep
+from gaitopt.sweeps import load_sweep, read_results, sweep
 
 SPEC = """
 model = "purcell"

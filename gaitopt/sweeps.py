@@ -35,8 +35,8 @@ import itertools
 import json
 import multiprocessing
 import os
+import threading
 import time
-import tomllib
 from concurrent.futures import Executor, Future, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -114,16 +114,10 @@ def load_sweep(path: str | Path) -> SweepSpec:
         that a problem file would reject (the message names the key).
     """
     from . import models
-    from .problemfile import load_problem
+    from .problemfile import parse_problem, read_toml
 
     p = str(path)
-    try:
-        with open(path, "rb") as fh:
-            data = tomllib.load(fh)
-    except OSError as exc:
-        raise ProblemFileError(f"cannot read sweep file {p!r}: {exc.strerror}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise _fail(p, f"not valid TOML: {exc}") from None
+    data = read_toml(path, "sweep")
     for key in data:
         if key not in TOP_KEYS:
             raise _fail(p, f"unknown key {key!r} in the file; accepted: {', '.join(TOP_KEYS)}")
@@ -160,7 +154,7 @@ def load_sweep(path: str | Path) -> SweepSpec:
     problem_doc = {k: v for k, v in data.items() if k not in ("axes",)}
     problem_doc["discretisation"] = disc
     problem_doc["target"] = {"x": axes["x"][0], "y": axes["y"][0], "theta": axes["theta"][0]}
-    pb = _load_problem_text(p, problem_doc, load_problem)
+    pb = parse_problem(problem_doc, p)
     params = dict(pb.parameters)
     for name in axes:
         if name in numeric_params:
@@ -172,45 +166,6 @@ def load_sweep(path: str | Path) -> SweepSpec:
         except GaitoptError as exc:
             raise _fail(p, f"axes give an invalid model {dict(group)}: {exc}") from None
     return spec
-
-
-def _load_problem_text(path: str, doc: dict[str, Any], load_problem: Callable[..., Any]) -> Any:
-    import tempfile
-
-    with tempfile.NamedTemporaryFile("w", suffix=".toml", delete=False) as fh:
-        fh.write(_to_toml(doc))
-        tmp = fh.name
-    try:
-        return load_problem(tmp)
-    except ProblemFileError as exc:
-        raise ProblemFileError(str(exc).replace(tmp, path)) from None
-    finally:
-        os.unlink(tmp)
-
-
-def _to_toml(doc: Mapping[str, Any]) -> str:
-    """Minimal TOML writer for the problem-file subset (scalars, lists, inline tables)."""
-    def value(v: Any) -> str:
-        if isinstance(v, bool):
-            return "true" if v else "false"
-        if isinstance(v, (int, float)):
-            return repr(v)
-        if isinstance(v, str):
-            return json.dumps(v)
-        if isinstance(v, list):
-            return "[" + ", ".join(value(x) for x in v) + "]"
-        if isinstance(v, dict):
-            return "{ " + ", ".join(f"{k} = {value(x)}" for k, x in v.items()) + " }"
-        raise TypeError(v)
-
-    lines, tables = [], []
-    for k, v in doc.items():
-        (tables if isinstance(v, dict) else lines).append((k, v))
-    out = [f"{k} = {value(v)}" for k, v in lines]
-    for k, v in tables:
-        out.append(f"[{k}]")
-        out += [f"{kk} = {value(vv)}" for kk, vv in v.items()]
-    return "\n".join(out) + "\n"
 
 
 # ----------------------------------------------------------------------------- tasks
@@ -267,7 +222,15 @@ def tasks(spec: SweepSpec) -> list[dict[str, Any]]:
 
 
 # ----------------------------------------------------------------------------- workers
-_PLANNERS: dict[str, Any] = {}  # per worker process: one Planner per group, reused across chunks
+# One Planner per group, reused across chunks. Thread-local: an nlpsol instance must never be
+# called from two threads at once (a Dask worker may run several tasks in threads).
+_LOCAL = threading.local()
+
+
+def _planners() -> dict[str, Any]:
+    if not hasattr(_LOCAL, "planners"):
+        _LOCAL.planners = {}
+    return _LOCAL.planners
 
 
 def run_chunk(model: str, params: Mapping[str, Any], cycles: int, options: Mapping[str, Any], chunk: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
@@ -277,10 +240,11 @@ def run_chunk(model: str, params: Mapping[str, Any], cycles: int, options: Mappi
 
     key = json.dumps([model, params, cycles, options], sort_keys=True, default=list)
     rows = []
-    planner, error = _PLANNERS.get(key), None
+    cache = _planners()
+    planner, error = cache.get(key), None
     if planner is None:
         try:
-            planner = _PLANNERS[key] = Planner(models.create(model, **params), cycles=cycles, **options)
+            planner = cache[key] = Planner(models.create(model, **params), cycles=cycles, **options)
         except GaitoptError as exc:
             error = f"{type(exc).__name__}: {exc}"
     if planner is not None:
