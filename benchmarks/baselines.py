@@ -125,20 +125,21 @@ def loop_construction(sw: gaitopt.Swimmer, target: np.ndarray) -> dict:
     depth = np.array([lie.depth(w) for w in chosen])
     goal = se2.log(target)
 
-    def pieces(a: np.ndarray) -> list:
+    def pieces(c: np.ndarray) -> list:
+        # c_w is the signed bracket coefficient: loop size eps = |c|^(1/depth), so that the
+        # displacement is c_w [w] + ..., linear in c to first order (a well-posed Newton problem)
         out = []
-        for w, ak in zip(chosen, a):
-            if abs(ak) < 1e-12:
+        for w, ck, k in zip(chosen, c, depth):
+            if abs(ck) < 1e-14:
                 continue
-            word = w if ak > 0 else (w[1], w[0])  # the reversed loop generates -[w]
-            out += lie.bracket_loop(sw, word, abs(ak))
+            word = w if ck > 0 else (w[1], w[0])  # the reversed loop generates -[w]
+            out += lie.bracket_loop(sw, word, abs(ck) ** (1.0 / k))
         return out
 
     def displacement(a: np.ndarray) -> np.ndarray:
         return se2.log(simulate_piecewise(sw, pieces(a), rtol=1e-10, atol=1e-12).poses[-1])
 
-    c = np.linalg.solve(Bc, goal)  # first order: sum_w sign|a|^k [w] = log g*
-    a = np.sign(c) * np.abs(c) ** (1.0 / depth)
+    a = np.linalg.solve(Bc, goal)  # first order: sum_w c_w [w] = log g*
     def residual(a: np.ndarray) -> np.ndarray | None:
         try:
             return displacement(a) - goal
@@ -149,7 +150,8 @@ def loop_construction(sw: gaitopt.Swimmer, target: np.ndarray) -> dict:
     for _ in range(40):  # damped Newton on the simulated pose (finite-difference Jacobian)
         if r is None or np.linalg.norm(r) < 1e-11:
             break
-        J = np.column_stack([(displacement(a + 1e-6 * e) - displacement(a - 1e-6 * e)) / 2e-6 for e in np.eye(3)])
+        h = 1e-4 * max(np.abs(a).max(), 1e-6)
+        J = np.column_stack([(displacement(a + h * e) - displacement(a - h * e)) / (2 * h) for e in np.eye(3)])
         step, lam = np.linalg.solve(J, r), 1.0
         while lam > 1e-4:
             trial = residual(a - lam * step)
@@ -278,6 +280,9 @@ def main() -> None:
         t = time.perf_counter()
         g4 = gaitopt.plan(sw, target)
         t4 = time.perf_counter() - t
+        if g4.stats["regularization"] == "effort_term":
+            # the energy alone, under the rate bounds scipy also has: a like-for-like comparison
+            g4 = gaitopt.plan(sw, target, null_effort=0.0, initial_guess=g4)
         loops = loop_construction(sw, target)
         sp = scipy_fourier(sw, target)
         rows.append(dict(model=name, target=target.tolist(), gaitopt_energy=g4.energy, gaitopt_error=g4.verification.pose_error_norm,
@@ -293,6 +298,8 @@ def main() -> None:
          f"({total:.0f} s on this 2-core machine). Duration T = 1, one cycle, C_perp/C_par = 2.",
          f"The numpy RFT model used by the scipy baseline agrees with gaitopt's to {model_check:.1e}.", "",
          "## Energy and accuracy", "",
+         "gaitopt's energy is its 4-start default; for the growing model, whose default adds a small effort term on the",
+         "non-dissipating growth rates, it is re-solved with `null_effort=0` (energy alone, rate bounds as scipy has).", "",
          "| model | target | gaitopt energy (4 starts) | pose error | loops energy | loops error | loops in bounds | scipy energy | scipy error | scipy ok |",
          "|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
@@ -322,7 +329,7 @@ def main() -> None:
                          f"(scipy took {sp['time']:.1f} s, {sp['evaluations']} integrations).")
         if r["gaitopt_energy"] > sp["energy"] * (1 + 1e-6):
             short.append(f"- {r['model']} {tuple(r['target'])}: scipy found a cheaper gait ({sp['energy']:.4g} vs {r['gaitopt_energy']:.4g}); "
-                         "both are local optima, and gaitopt's starts did not reach scipy's basin.")
+                         "both are local optima under the same constraints, and gaitopt's bracket-loop starts did not reach scipy's basin.")
         if not lp["corrected"] or not lp["in_bounds"]:
             short.append(f"- loops, {r['model']} {tuple(r['target'])}: the square-loop construction "
                          f"{'did not reach the target (error ' + format(lp['pose_error'], '.1e') + ')' if not lp['corrected'] else 'reached the target'}"

@@ -219,11 +219,17 @@ def _explain(r: ControllabilityReport, swimmer: Swimmer) -> str:
         reason = ""
         if r.minimal_depth and r.minimal_depth > 2:
             d2 = r.brackets.get(2, ())
-            reason = (
-                f" Depth 2 is not enough: with {swimmer.n_shape} shape variables there "
-                f"{'is only one bracket' if len(d2) == 1 else 'are only ' + str(len(d2)) + ' brackets'} of depth 2"
-                f"{' and they are linearly dependent' if len(d2) >= 3 else ''}."
-            )
+            scale = max((float(np.linalg.norm(b.value)) for b in d2), default=0.0)
+            zero = [b.label for b in d2 if float(np.linalg.norm(b.value)) <= _ZERO_COLUMN * max(scale, 1e-300)]
+            if len(d2) == 1:
+                reason = f" Depth 2 is not enough: with {swimmer.n_shape} shape variables there is a single bracket of depth 2."
+            elif zero:
+                reason = (
+                    f" Depth 2 is not enough: {', '.join(zero)} vanish{'es' if len(zero) == 1 else ''} (the controls involved "
+                    "produce no velocity of their own), so the depth-2 brackets span less than se(2)."
+                )
+            else:
+                reason = f" Depth 2 is not enough: its {len(d2)} brackets are linearly dependent."
         return (
             f"{where} is gait controllable: {depth_text} all of se(2) (smallest relative singular value "
             f"{r.singular_values[2]:.3g}, {r.margin:.3g} times the tolerance {r.tolerance:g}).{reason} "

@@ -301,7 +301,7 @@ def read_results(path: str | Path) -> list[dict[str, Any]]:
 
 def _executor(executor: Any, workers: int | None) -> tuple[Executor | None, bool]:
     if executor is None:
-        n = os.cpu_count() or 1 if workers is None else workers
+        n = (os.cpu_count() or 1) if workers is None else workers
         if n <= 1:
             return None, False
         return ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("spawn")), True

@@ -144,6 +144,9 @@ def test_minimal_depths(name, depth, library):
     if name == "growing":
         # the b-controls produce no velocity of their own, so [Z_b+, Z_b-] = 0 and depth 2 has rank 2
         np.testing.assert_allclose(bracket(sw, ("b_plus", "b_minus")), 0, atol=1e-15)
+        assert "[b_plus, b_minus] vanishes" in r.explanation
+    if name in ("sliding", "purcell"):
+        assert "single bracket of depth 2" in r.explanation
 
 
 def test_hall_basis_sizes():

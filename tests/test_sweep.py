@@ -1,6 +1,7 @@
 """Sweeps: identical results serially, on a process pool and on Dask; interruption and resume; validation."""
 
 import json
+import os
 from concurrent.futures import ProcessPoolExecutor
 import multiprocessing
 
@@ -53,6 +54,7 @@ def _same(a, b):
 
 def test_serial_sweep(serial):
     assert serial.n_tasks == 12 and serial.failed == 0 and len(serial.rows) == 12
+    assert {r["worker"] for r in serial.rows} == {os.getpid()}  # workers=1 runs in this process
     rows = read_results(serial.path)
     assert all(r["status"] == "optimal" and r["pose_error"] < 1e-6 for r in rows)
     assert {r["drag_ratio"] for r in rows} == {1.5, 2.0}
