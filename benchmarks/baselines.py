@@ -318,7 +318,7 @@ def main() -> None:
           f"{all(r['scipy']['time'] / r['gaitopt_time_1'] >= 20 for r in rows)}; energy no higher than scipy's: "
           f"{all(r['gaitopt_energy'] <= r['scipy']['energy'] * (1 + 1e-6) for r in rows)}; lower than the loops' for every target: "
           f"{all(r['gaitopt_energy'] < r['loops']['energy'] for r in rows)}.", "",
-          "## Where gaitopt falls short, and why", ""]
+          "## Where gaitopt or a baseline falls short, and why", ""]
     short = []
     for r in rows:
         sp, lp = r["scipy"], r["loops"]
