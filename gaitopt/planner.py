@@ -1,7 +1,9 @@
 """Plan energy-optimal periodic gaits: build the NLP once, solve it for many targets.
 
->>> planner = Planner(models.stretching(), cycles=1, duration=1.0)   # doctest: +SKIP
->>> gait = planner.solve((0.05, 0.0, 0.0))                           # doctest: +SKIP
+Typical use::
+
+    planner = Planner(models.stretching(), cycles=1, duration=1.0)
+    gait = planner.solve((0.05, 0.0, 0.0))      # builds nothing more; warm-starts next time
 """
 
 from __future__ import annotations
@@ -379,7 +381,7 @@ class Planner:
             node_poses=poses,
             stats=stats,
         )
-        return _with_verification(gait, verify(gait, tolerance=self.verify_tolerance))
+        return replace(gait, verification=verify(gait, tolerance=self.verify_tolerance))
 
     def _select(self, attempts: list[_Attempt], g_star: np.ndarray, throw: bool, solve_time: float) -> Gait:
         converged = sorted((a for a in attempts if a.converged), key=lambda a: a.objective)
@@ -401,7 +403,7 @@ class Planner:
             stats = dict(fine.stats, refined_from=self.intervals, starts=len(attempts) + fine.stats["starts"])
             return replace(fine, stats=stats, solve_time=solve_time + fine.solve_time, build_time=self.build_time + fine.build_time)
         if failed_verification is not None:
-            gait = _with_status(failed_verification, Status.VERIFICATION_FAILED)
+            gait = replace(failed_verification, status=Status.VERIFICATION_FAILED)
             v = gait.verification
             if throw:
                 raise PlanningError(
@@ -419,14 +421,6 @@ class Planner:
                 "cycles, a longer duration, wider bounds or rate bounds, or more intervals."
             )
         return gait
-
-
-def _with_verification(gait: Gait, verification: Any) -> Gait:
-    return replace(gait, verification=verification)
-
-
-def _with_status(gait: Gait, status: Status) -> Gait:
-    return replace(gait, status=status)
 
 
 def plan(swimmer: Swimmer, target: Sequence[float], *, initial_guess: Gait | None = None, throw: bool = True, **options: Any) -> Gait:
