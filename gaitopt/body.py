@@ -167,12 +167,18 @@ class Swimmer:
         self._segment_functions = [self._segment_function(seg, eta, k) for k, seg in enumerate(segs)]
         self.segment_names = tuple(seg.name or f"segment {k}" for k, seg in enumerate(segs))
         R, V, W = self._rft_matrices(segs, eta)
+        xi, u = ca.SX.sym("xi", 3), ca.SX.sym("u", n)
+        force, power = self._force_and_power(segs, eta, xi, u)
         A = -ca.solve(R, V)
         M = W + ca.mtimes(V.T, A)  # W - V^T R^{-1} V, the Schur complement: power with xi eliminated
         s = self.shape_symbol
         self.resistance_function = ca.Function("resistance", [s], [R, V], ["s"], ["R", "V"])
         # R, V and W = int (dp/ds)^T K (dp/ds) dl: the power is [xi; u]^T [[R, V], [V^T, W]] [xi; u]
         self.rft_function = ca.Function("rft", [s], [R, V, W], ["s"], ["R", "V", "W"])
+        # The same force R xi + V u and power [xi; u]^T [[R, V], [V^T, W]] [xi; u], summed
+        # point by point without forming the matrices: half the operations, and its
+        # second derivatives (the planner's Hessian) are cheaper still.
+        self.force_power_function = ca.Function("force_power", [s, xi, u], [force, power], ["s", "xi", "u"], ["force", "power"])
         self.connection_function = ca.Function("connection", [s], [A], ["s"], ["A"])
         self.metric_function = ca.Function("metric", [s], [M], ["s"], ["M"])
         self.connection_expression = A
@@ -216,6 +222,28 @@ class Swimmer:
                 V += dl * ca.mtimes([Bxi.T, Kq, Bu])
                 W += dl * ca.mtimes([Bu.T, Kq, Bu])
         return R, V, W
+
+    def _force_and_power(self, segs: Sequence[Segment], eta: ca.SX, xi: ca.SX, u: ca.SX) -> tuple[ca.SX, ca.SX]:
+        s = self.shape_symbol
+        force, power = ca.SX.zeros(3), ca.SX(0)
+        for seg in segs:
+            p = ca.SX(seg.position)
+            lo, hi = ca.SX(seg.lo), ca.SX(seg.hi)
+            dp_deta = ca.jacobian(p, eta)
+            dp_ds = ca.jacobian(p, s)
+            speed = ca.norm_2(dp_deta)
+            t = dp_deta / speed
+            for x, w in zip(_GAUSS_X, _GAUSS_W):
+                eta_q = lo + (hi - lo) * (x + 1) / 2
+                dl = w * (hi - lo) / 2 * ca.substitute(speed, eta, eta_q)
+                tq = ca.substitute(t, eta, eta_q)
+                pq = ca.substitute(p, eta, eta_q)
+                vel = xi[:2] + xi[2] * ca.mtimes(_J, pq) + ca.mtimes(ca.substitute(dp_ds, eta, eta_q), u)
+                along, across = ca.dot(tq, vel), tq[0] * vel[1] - tq[1] * vel[0]
+                f = self.c_par * along * tq + self.c_perp * across * ca.mtimes(_J, tq)  # K v, eq. 3.1
+                force += dl * ca.vertcat(f[0], f[1], pq[0] * f[1] - pq[1] * f[0])
+                power += dl * ca.dot(vel, f)
+        return force, power
 
     def _check_physical(self) -> None:
         R, _ = self.resistance_function(self.reference_shape)

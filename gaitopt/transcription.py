@@ -106,10 +106,9 @@ class Transcription:
             v = ca.mtimes(S, b.C[:, j]) / h  # ds/dtau at collocation point j
             dG = ca.mtimes(G, b.C[:, j]) / h
             sj, gj, xi = S[:, j + 1], G[:, j + 1], Xi[:, j]
-            R, V, W = sw.rft_function(sj)
-            balances.append(ca.mtimes(R, xi) + ca.mtimes(V, v))
+            force, power = sw.force_power_function(sj, xi, v)
+            balances.append(force)
             residuals.append(dG - se2.body_to_lab(gj[2], xi))
-            power = ca.mtimes([xi.T, R, xi]) + 2 * ca.mtimes([xi.T, V, v]) + ca.mtimes([v.T, W, v])
             energy += b.B[j] * h * power
             effort += b.B[j] * h * ca.sumsqr(v)
             if P.shape[1]:

@@ -141,6 +141,25 @@ def _power_by_definition(sw, s, u):
     return total
 
 
+@pytest.mark.parametrize("name", models.available())
+def test_force_and_power_agree_with_the_matrices(name, library):
+    """The planner's point-by-point force and power equal R xi + V u and the quadratic form."""
+    sw = library[name]
+    rng = np.random.default_rng(5)
+    for s in random_shapes(sw, 5, seed=6):
+        xi, u = rng.normal(size=3), rng.normal(size=sw.n_shape)
+        R, V, W = (np.asarray(m) for m in sw.rft_function(s))
+        force, power = (np.asarray(v).ravel() for v in sw.force_power_function(s, xi, u))
+        scale = np.abs(R).max() + np.abs(V).max() + np.abs(W).max()
+        np.testing.assert_allclose(force, R @ xi + V @ u, atol=1e-12 * scale)
+        np.testing.assert_allclose(power, xi @ R @ xi + 2 * xi @ V @ u + u @ W @ u, atol=1e-12 * scale)
+        # with xi from the connection the force vanishes and the power is the metric's
+        xi = sw.connection(s) @ u
+        force, power = (np.asarray(v).ravel() for v in sw.force_power_function(s, xi, u))
+        np.testing.assert_allclose(force, 0, atol=1e-11 * scale)
+        np.testing.assert_allclose(power, u @ sw.metric(s) @ u, rtol=1e-10, atol=1e-12 * scale)
+
+
 @pytest.mark.parametrize("name", ["stretching", "sliding", "telescopic", "purcell"])
 def test_metric_is_the_power_integral(name, library):
     sw = library[name]
