@@ -35,8 +35,12 @@ _IPOPT_DEFAULTS: dict[str, Any] = {
     "sb": "yes",
     "mu_strategy": "adaptive",
 }
-# Warm start from a previous primal-dual solution: start close to the central path.
+# Warm start from a previous primal-dual solution: start close to the central path. A warm
+# start that needs more than a few tens of iterations has usually lost its branch of local
+# minima (the optimum moved to another family of loops); a fresh loop from the brackets
+# is then cheaper, so the warm solve is capped and falls back on one.
 _WARM: dict[str, Any] = {
+    "max_iter": 50,
     "warm_start_init_point": "yes",
     "mu_init": 1e-6,
     "warm_start_bound_push": 1e-9,
@@ -289,7 +293,9 @@ class Planner:
 
         With no ``initial_guess``, the first start is the previous solution of this
         planner (warm-started from its primal and dual values) when there is one, and the
-        others are loops from the bracket analysis. The cheapest verified gait is returned.
+        others are loops from the bracket analysis. A warm start that has not converged
+        after 50 IPOPT iterations (unless ``solver_options`` sets ``max_iter``) gives way
+        to a loop even when ``starts=1``. The cheapest verified gait is returned.
 
         Raises
         ------
@@ -349,6 +355,7 @@ class Planner:
             "ipopt_status": a.status,
             "constraint_violation": a.violation,
             "start": a.label,
+            "start_labels": [x.label for x in attempts],
             "starts": len(attempts),
             "converged": len(conv),
             "start_objectives": objectives,

@@ -20,6 +20,10 @@ from .body import Swimmer
 from .errors import InputError
 
 INTEGRATOR = "cvodes"
+# The kinematic ODE g' = g A(s) u is not stiff: Adams steps with fixed-point corrector
+# iterations need no Jacobians and are ~3x cheaper than BDF/Newton at the same accuracy.
+INTEGRATOR_OPTIONS = {"linear_multistep_method": "adams", "nonlinear_solver_iteration": "functional"}
+INTEGRATOR_LABEL = "cvodes (CasADi, Adams)"
 DEFAULT_RTOL = 1e-10
 DEFAULT_ATOL = 1e-12
 
@@ -61,7 +65,7 @@ def _piece_integrator(swimmer: Swimmer, rtol: float, atol: float) -> ca.Function
         dur = ca.SX.sym("duration")
         f, power = rhs(swimmer, x, u)
         dae = {"x": x, "p": ca.vertcat(u, dur), "ode": dur * f, "quad": dur * power}
-        swimmer._cache[key] = ca.integrator("piece", INTEGRATOR, dae, 0.0, 1.0, {"abstol": atol, "reltol": rtol})
+        swimmer._cache[key] = ca.integrator("piece", INTEGRATOR, dae, 0.0, 1.0, {"abstol": atol, "reltol": rtol, **INTEGRATOR_OPTIONS})
     return swimmer._cache[key]
 
 
@@ -122,7 +126,7 @@ def simulate(
         raise InputError(f"control(t) must return {n} entries, got shape {u.shape}")
     f, power = rhs(swimmer, x, u)
     dae = {"x": x, "t": t, "ode": f, "quad": power}
-    F = ca.integrator("sim", INTEGRATOR, dae, float(grid[0]), grid[1:], {"abstol": atol, "reltol": rtol})
+    F = ca.integrator("sim", INTEGRATOR, dae, float(grid[0]), grid[1:], {"abstol": atol, "reltol": rtol, **INTEGRATOR_OPTIONS})
     x0 = _initial_state(swimmer, shape0, pose0)
     out = F(x0=x0)
     X = np.vstack([x0, np.asarray(out["xf"]).T])

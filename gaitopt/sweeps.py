@@ -24,8 +24,9 @@ from the previous one; every chunk starts from a :meth:`Planner.reset`, so the r
 not depend on which worker ran what: serial, process-pool and Dask runs agree.
 
 Results are JSON Lines, one row per task, appended and flushed as soon as the task's chunk
-reports back; ``resume=True`` skips tasks already in the file. A failed task is a row with
-its error; it does not stop the sweep.
+reports back, a whole chunk at a time; ``resume=True`` skips tasks already in the file, so
+an interrupted sweep reruns only unfinished chunks and gives the results of an
+uninterrupted one. A failed task is a row with its error; it does not stop the sweep.
 """
 
 from __future__ import annotations
@@ -365,10 +366,12 @@ def sweep(
     try:
         with out.open("a") as fh:
             def record(rows: list[dict[str, Any]]) -> None:
+                # One write per chunk: the file never holds part of a chunk, so a resumed sweep
+                # reruns whole chunks, with the same warm-start chains and the same results.
                 nonlocal failed
+                fh.write("".join(json.dumps(row) + "\n" for row in rows))
+                fh.flush()
                 for row in rows:
-                    fh.write(json.dumps(row) + "\n")
-                    fh.flush()
                     written.append(row)
                     failed += row["status"] != "optimal"
                     if bar is not None:

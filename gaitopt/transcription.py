@@ -233,7 +233,7 @@ class Transcription:
         res = self.interval_function(S, G, Xi)[0]
         J = ca.jacobian(res, z)
         rows, cols = (np.asarray(a) for a in J.sparsity().get_triplet())
-        local = ca.Function("interval_jacobian", [S, G, Xi], [ca.vertcat(*J.nonzeros())])
+        local = ca.Function("interval_jacobian", [S, G, Xi], [ca.vertcat(*J.nonzeros())], {"cse": True})
         to_global = self._local_to_global()
         m = 6 * d
         R = np.concatenate([rows + k * m for k in range(N)])
@@ -268,7 +268,7 @@ class Transcription:
         lag = ca.dot(lam, res) + weights[0] * energy + weights[1] * effort + weights[2] * null_effort
         H = ca.triu(ca.hessian(lag, z)[0])
         rows, cols = H.sparsity().get_triplet()
-        local = ca.Function("interval_hessian", [S, G, Xi, lam, weights], [ca.vertcat(*H.nonzeros())])
+        local = ca.Function("interval_hessian", [S, G, Xi, lam, weights], [ca.vertcat(*H.nonzeros())], {"cse": True})
         to_global = self._local_to_global()
         rows, cols = np.asarray(rows), np.asarray(cols)
         R = np.concatenate([to_global(rows, k) for k in range(N)])

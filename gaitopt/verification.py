@@ -18,7 +18,7 @@ import numpy as np
 
 from .body import Swimmer
 from .collocation import basis
-from .simulate import DEFAULT_ATOL, DEFAULT_RTOL, INTEGRATOR, rhs
+from .simulate import DEFAULT_ATOL, DEFAULT_RTOL, INTEGRATOR, INTEGRATOR_LABEL, INTEGRATOR_OPTIONS, rhs
 
 if TYPE_CHECKING:
     from .gait import Gait
@@ -77,7 +77,7 @@ def _interval_integrator(sw: Swimmer, degree: int, scheme: str, rtol: float, ato
         v = sum(nodes[:, r] * dl[r] for r in range(degree + 1))  # ds/dx, a polynomial in x
         f, power = rhs(sw, state, v)
         dae = {"x": state, "t": x, "p": ca.vec(nodes), "ode": f, "quad": power}
-        sw._cache[key] = ca.integrator("verify", INTEGRATOR, dae, 0.0, 1.0, {"abstol": atol, "reltol": rtol})
+        sw._cache[key] = ca.integrator("verify", INTEGRATOR, dae, 0.0, 1.0, {"abstol": atol, "reltol": rtol, **INTEGRATOR_OPTIONS})
     return sw._cache[key]
 
 
@@ -122,7 +122,7 @@ def verify(gait: "Gait", *, rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_AT
         energy=float(energy),
         energy_error=float(e_err),
         collocation_error=coll,
-        integrator=f"{INTEGRATOR} (CasADi), rtol={rtol:g}, atol={atol:g}",
+        integrator=f"{INTEGRATOR_LABEL}, rtol={rtol:g}, atol={atol:g}",
         rtol=float(rtol),
         atol=float(atol),
         tolerance=float(tolerance),

@@ -190,6 +190,22 @@ def test_initial_guess_from_a_gait_and_warm_start(planners, gaits):
     assert near.stats["start"] == "warm start" and near.iterations < g.iterations
 
 
+def test_a_warm_start_that_lost_its_branch_gives_way_to_a_loop():
+    """Across x = 0 the optimal loop changes family: capped warm starts fall back on a fresh loop."""
+    P = Planner(models.stretching(), starts=1)
+    fallbacks = 0
+    for x in np.linspace(-0.04, 0.04, 12):
+        g = P.solve((x, -0.04, 0.0))
+        assert g.status is Status.OPTIMAL and g.verification.passed
+        labels, iters = g.stats["start_labels"], g.stats["iterations_per_start"]
+        if labels[0] == "warm start":
+            assert iters[0] <= 50
+            if len(labels) > 1:
+                fallbacks += 1
+                assert g.stats["start"] != "warm start" and g.stats["converged"] == 1
+    assert fallbacks >= 1
+
+
 def test_free_start_is_no_worse():
     sw = models.purcell()
     fixed = plan(sw, (0.02, 0, 0), starts=2)

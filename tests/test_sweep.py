@@ -87,12 +87,12 @@ def test_interrupted_sweep_keeps_finished_tasks_and_resumes(serial, spec_file, t
 
     with pytest.raises(KeyboardInterrupt):
         sweep(spec_file, out=out, workers=1, progress=False, callback=stop_after_five)
-    kept = read_results(out)
-    assert [r["id"] for r in kept] == seen  # every finished task is in the file
+    kept = [r["id"] for r in read_results(out)]
+    assert kept[:5] == seen and len(kept) == 6  # every finished task is in the file: two whole chunks of 3
     ran = []
     res = sweep(spec_file, out=out, workers=1, progress=False, callback=lambda r: ran.append(r["id"]))
-    assert res.skipped == 5 and len(ran) == 7 and not set(ran) & set(seen)  # nothing redone
-    _same(serial.rows, read_results(out))
+    assert res.skipped == 6 and len(ran) == 6 and not set(ran) & set(kept)  # nothing redone
+    _same(serial.rows, read_results(out))  # whole chunks rerun: the warm-start chains, and results, are unchanged
 
 
 def test_truncated_last_line_is_ignored(serial, spec_file, tmp_path):
