@@ -2,15 +2,19 @@
 
 A 400-target grid (20 x 20 in the plane, |x|, |y| <= 0.04) of the stretching swimmer,
 single start, N = 40:
-  * plans per second serially and with 2 worker processes (parallel efficiency);
+  * plans per second serially and with 2 worker processes (parallel efficiency), with the
+    sweep default compile = "auto" (compiled C, built from an empty cache inside the timing);
+  * serially with compile = false, to separate compiling from the warm starts;
   * against calling gaitopt.plan afresh for every target (measured on 40 of the targets),
-    which rebuilds the NLP and cold-starts each time. Target: reuse >= 5x faster.
+    which rebuilds the NLP and cold-starts each time, with plan()'s defaults (not compiled).
+    Target: reuse >= 5x faster.
 
 Run:  python benchmarks/sweep_throughput.py
 """
 
 from __future__ import annotations
 
+import os
 import tempfile
 import time
 from pathlib import Path
@@ -28,18 +32,24 @@ y = { from = -0.04, to = 0.04, num = 20 }
 [discretisation]
 starts = 1
 chunk = 20
+compile = COMPILE
 """
 
 
 def main() -> None:
     d = Path(tempfile.mkdtemp())
-    (d / "sweep.toml").write_text(SPEC)
-    spec = load_sweep(d / "sweep.toml")
+    os.environ["GAITOPT_CACHE"] = str(d / "cache")  # every compile happens inside the timings
+    specs = {}
+    for label, value in (("compiled", '"auto"'), ("plain", "false")):
+        (d / f"{label}.toml").write_text(SPEC.replace("COMPILE", value))
+        specs[label] = load_sweep(d / f"{label}.toml")
     runs = {}
-    for workers in (1, 2):
+    for label, workers in (("compiled", 1), ("compiled", 2), ("plain", 1)):
+        if workers == 2:
+            os.environ["GAITOPT_CACHE"] = str(d / "cache2")  # the two workers compile too
         t = time.perf_counter()
-        res = sweep(spec, out=d / f"w{workers}.jsonl", workers=workers, progress=False)
-        runs[workers] = (time.perf_counter() - t, res)
+        res = sweep(specs[label], out=d / f"{label}{workers}.jsonl", workers=workers, progress=False)
+        runs[label, workers] = (time.perf_counter() - t, res)
     xs = np.linspace(-0.04, 0.04, 20)
     sample = [(x, y) for x in xs[::2] for y in xs[::5]]  # 40 targets spread over the grid
     t = time.perf_counter()
@@ -48,15 +58,21 @@ def main() -> None:
         g = gaitopt.plan(gaitopt.models.stretching(), (x, y, 0.0), starts=1, throw=False)
         fresh_ok += g.succeeded
     fresh = (time.perf_counter() - t) / len(sample)
-    rate1 = spec.n_tasks / runs[1][0]
-    rate2 = spec.n_tasks / runs[2][0]
-    print(f"{spec.n_tasks} targets, stretching, N = 40, single start\n")
-    print(f"{'mode':<34s} {'plans/s':>8s} {'failed':>7s}")
-    print(f"{'sweep, serial (planner reused)':<34s} {rate1:8.2f} {runs[1][1].failed:7d}")
-    print(f"{'sweep, 2 worker processes':<34s} {rate2:8.2f} {runs[2][1].failed:7d}")
-    print(f"{'plan() afresh per target (40)':<34s} {1 / fresh:8.2f} {len(sample) - fresh_ok:7d}")
-    print(f"\nreuse speed-up over plan() afresh (serial): {rate1 * fresh:.1f}x   (target >= 5x)")
-    print(f"parallel speed-up with 2 workers: {rate2 / rate1:.2f}x, parallel efficiency {rate2 / rate1 / 2:.0%}")
+    n = specs["compiled"].n_tasks
+    rate = {k: n / v[0] for k, v in runs.items()}
+    print(f"{n} targets, stretching, N = 40, single start; compiler: {gaitopt.compiled.compiler()}\n")
+    print(f"{'mode':<46s} {'plans/s':>8s} {'failed':>7s}")
+    print(f"{'sweep, serial, compiled (planner reused)':<46s} {rate['compiled', 1]:8.2f} {runs['compiled', 1][1].failed:7d}")
+    print(f"{'sweep, 2 worker processes, compiled':<46s} {rate['compiled', 2]:8.2f} {runs['compiled', 2][1].failed:7d}")
+    print(f"{'sweep, serial, compile = false':<46s} {rate['plain', 1]:8.2f} {runs['plain', 1][1].failed:7d}")
+    print(f"{'plan() afresh per target (40 of them)':<46s} {1 / fresh:8.2f} {len(sample) - fresh_ok:7d}")
+    print(f"\nreuse speed-up over plan() afresh (serial): {rate['compiled', 1] * fresh:.1f}x compiled, "
+          f"{rate['plain', 1] * fresh:.1f}x with compile = false   (target >= 5x)")
+    print(f"parallel speed-up with 2 workers: {rate['compiled', 2] / rate['compiled', 1]:.2f}x, "
+          f"parallel efficiency {rate['compiled', 2] / rate['compiled', 1] / 2:.0%}")
+    energies = {k: {r["id"]: r["energy"] for r in v[1].rows} for k, v in runs.items()}
+    same = all(energies["compiled", 1][i] == energies["plain", 1][i] for i in energies["plain", 1])
+    print(f"compiled and plain sweeps give identical energies: {same}")
 
 
 if __name__ == "__main__":

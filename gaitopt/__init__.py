@@ -11,10 +11,11 @@ Models live in :mod:`gaitopt.models`; SE(2) helpers in :mod:`gaitopt.se2`; figur
 :mod:`gaitopt.plot`.
 """
 
-from . import models, se2
+from . import compiled, models, se2
 from .body import Segment, Swimmer
 from .controllability import ControllabilityReport, ControllabilityScan, controllability, controllability_scan
 from .errors import (
+    CompilerError,
     GaitoptError,
     InputError,
     ModelError,
@@ -35,6 +36,7 @@ __version__ = "0.1.0"
 __all__ = [
     "models",
     "se2",
+    "compiled",
     "Segment",
     "Swimmer",
     "bracket",
@@ -58,6 +60,7 @@ __all__ = [
     "SweepSpec",
     "SweepResult",
     "GaitoptError",
+    "CompilerError",
     "InputError",
     "ModelError",
     "PlanningError",

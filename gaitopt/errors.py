@@ -43,6 +43,10 @@ class ProblemFileError(InputError):
     """A problem or sweep file is malformed."""
 
 
+class CompilerError(GaitoptError, RuntimeError):
+    """``compile=True`` was asked for, but no C compiler is available or compiling failed."""
+
+
 __all__ = [
     "GaitoptError",
     "InputError",
@@ -52,4 +56,5 @@ __all__ = [
     "UncontrollableError",
     "PlanningError",
     "ProblemFileError",
+    "CompilerError",
 ]

@@ -39,15 +39,18 @@ _IPOPT_DEFAULTS: dict[str, Any] = {
 # start that needs more than a few tens of iterations has usually lost its branch of local
 # minima (the optimum moved to another family of loops); a fresh loop from the brackets
 # is then cheaper, so the warm solve is capped and falls back on one.
+# The barrier restarts at mu = 1e-3 with bound pushes to match: from a tiny mu an iterate
+# that rides its bounds can take only tiny steps towards a moved target (measured: median
+# 10-18 instead of 15-24 IPOPT iterations for 10% target changes, far fewer fallbacks).
 _WARM: dict[str, Any] = {
     "max_iter": 50,
     "warm_start_init_point": "yes",
-    "mu_init": 1e-6,
-    "warm_start_bound_push": 1e-9,
-    "warm_start_bound_frac": 1e-9,
-    "warm_start_slack_bound_push": 1e-9,
-    "warm_start_slack_bound_frac": 1e-9,
-    "warm_start_mult_bound_push": 1e-9,
+    "mu_init": 1e-3,
+    "warm_start_bound_push": 1e-3,
+    "warm_start_bound_frac": 1e-3,
+    "warm_start_slack_bound_push": 1e-3,
+    "warm_start_slack_bound_frac": 1e-3,
+    "warm_start_mult_bound_push": 1e-3,
 }
 _CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 ProgressCallback = Callable[[int, float, float], None]
@@ -153,6 +156,11 @@ class Planner:
         How many times a converged gait that fails verification is re-solved on a mesh of
         twice the intervals, warm-started from it (0 disables). Gaits that ride a bound
         have kinks inside intervals and may need it.
+    compile
+        Evaluate the per-interval functions as compiled C (:mod:`gaitopt.compiled`):
+        IPOPT iterations about twice as fast, for seconds of compiling once per model
+        and mesh (cached on disk). Worth it for many solves of one planner; needs a C
+        compiler and a fixed duration.
     """
 
     def __init__(
@@ -176,6 +184,7 @@ class Planner:
         check_controllability: bool = True,
         verify_tolerance: float = DEFAULT_TOLERANCE,
         refine: int = 2,
+        compile: bool = False,
     ) -> None:
         t0 = time.perf_counter()
         problem = make_problem(
@@ -191,6 +200,10 @@ class Planner:
             raise InputError(f"unknown scheme {scheme!r}; accepted: {', '.join(SCHEMES)}")
         if not (isinstance(verify_tolerance, (int, float)) and verify_tolerance > 0):
             raise InputError(f"verify_tolerance must be a positive number, got {verify_tolerance!r}")
+        if not isinstance(compile, bool):
+            raise InputError(f"compile must be True or False, got {compile!r}")
+        if compile and problem.free_duration:
+            raise InputError("compile=True needs a fixed duration; a free duration (objective 'time' or a range) uses CasADi's own derivatives")
         if solver_options is not None and not isinstance(solver_options, Mapping):
             raise InputError(f"solver_options must be a mapping of IPOPT options, got {solver_options!r}")
         options = dict(solver_options or {})
@@ -209,15 +222,16 @@ class Planner:
         self._settings = dict(
             cycles=cycles, duration=duration, objective=objective, degree=degree, scheme=scheme, start=start,
             lower=lower, upper=upper, max_rate=max_rate, null_effort=null_effort, solver_options=solver_options, progress=progress,
-            check_controllability=False, verify_tolerance=verify_tolerance,
+            check_controllability=False, verify_tolerance=verify_tolerance, compile=compile,
         )
         self._refined: Planner | None = None
         self._use_refined = False
-        self.transcription = Transcription(problem, self.intervals, self.degree, scheme)
+        self.transcription = Transcription(problem, self.intervals, self.degree, scheme, compile=compile)
         tr = self.transcription
         self._options = options
         self._hessian = tr.hessian_function()
         self._jacobian = tr.jacobian_function()
+        self._gradient = tr.gradient_function()
         self._progress = None
         if progress:
             report_fn = print_progress if progress is True else progress
@@ -242,10 +256,13 @@ class Planner:
     def _make_solver(self, warm: bool) -> ca.Function:
         # precedence: the user's options, then the warm-start options, then gaitopt's defaults
         opts = {**_IPOPT_DEFAULTS, **(_WARM if warm else {}), **self._options}
-        nlp_opts: dict[str, Any] = {"ipopt": opts, "print_time": False, "error_on_fail": False}
+        # every derivative is supplied (none is taken through a compiled function); the
+        # multipliers of the parameters are not needed
+        nlp_opts: dict[str, Any] = {"ipopt": opts, "print_time": False, "error_on_fail": False, "calc_lam_p": False}
         nlp_opts["jac_g"] = self._jacobian
         if self._hessian is not None:
             nlp_opts["hess_lag"] = self._hessian
+            nlp_opts["grad_f"] = self._gradient
         if self._progress is not None:
             nlp_opts["iteration_callback"] = self._progress
         return ca.nlpsol("gait", "ipopt", self.transcription.nlp, nlp_opts)

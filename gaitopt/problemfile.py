@@ -61,7 +61,7 @@ from .planner import Planner
 
 TOP_KEYS = ("model", "description", "expect", "variables", "parameters", "target", "gait", "discretisation", "solver")
 GAIT_KEYS = ("cycles", "duration", "objective", "start", "lower", "upper", "max_rate", "null_effort")
-DISCRETISATION_KEYS = ("intervals", "degree", "scheme", "starts", "refine")
+DISCRETISATION_KEYS = ("intervals", "degree", "scheme", "starts", "refine", "compile")
 TARGET_KEYS = ("x", "y", "theta")
 EXPECT = ("success", "uncontrollable")
 
@@ -229,6 +229,10 @@ def parse_problem(data: Mapping[str, Any], p: str) -> Problem:
             opts[key] = _integer(p, disc[key], f"discretisation.{key}")
     if "scheme" in disc:
         opts["scheme"] = disc["scheme"]
+    if "compile" in disc:
+        if not isinstance(disc["compile"], bool):
+            raise _fail(p, f"discretisation.compile must be true or false, got {disc['compile']!r}")
+        opts["compile"] = disc["compile"]
 
     solver = _table(p, data, "solver")
     for key, v in solver.items():

@@ -16,6 +16,7 @@ A sweep file (TOML) is a problem file whose ``[axes]`` table lists values to swe
     [discretisation]
     starts = 1
     chunk = 8                    # neighbouring targets solved in sequence by one worker
+    compile = "auto"             # compiled C where a compiler exists (gaitopt.compiled)
 
 Tasks sharing everything but the target form a *group*; a worker builds one
 :class:`~gaitopt.Planner` per group and keeps it. Each group's targets are cut, in a
@@ -151,6 +152,9 @@ def load_sweep(path: str | Path) -> SweepSpec:
     chunk = disc.pop("chunk", DEFAULT_CHUNK)
     if isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1:
         raise _fail(p, f"discretisation.chunk must be an integer >= 1, got {chunk!r}")
+    compile_ = disc.pop("compile", "auto")  # sweeps solve each planner many times: compile where possible
+    if compile_ not in (True, False, "auto"):
+        raise _fail(p, f"discretisation.compile must be true, false or \"auto\", got {compile_!r}")
     # Everything else is a problem file: validate it as one (target fixed to the first grid point).
     problem_doc = {k: v for k, v in data.items() if k not in ("axes",)}
     problem_doc["discretisation"] = disc
@@ -160,7 +164,7 @@ def load_sweep(path: str | Path) -> SweepSpec:
     for name in axes:
         if name in numeric_params:
             params.pop(name, None)
-    spec = SweepSpec(p, model, params, axes, dict(pb.planner_options), chunk, str(data.get("description", "")))
+    spec = SweepSpec(p, model, params, axes, {**pb.planner_options, "compile": compile_}, chunk, str(data.get("description", "")))
     for group in _groups(spec):  # every group's model must build (e.g. lengths inside the bounds)
         try:
             models.create(model, **_model_parameters(spec, group))
@@ -186,6 +190,7 @@ def _model_parameters(spec: SweepSpec, group: Sequence[tuple[str, float]]) -> di
 
 
 def _task_id(model: str, params: Mapping[str, Any], cycles: int, target: Sequence[float], options: Mapping[str, Any]) -> str:
+    options = {k: v for k, v in options.items() if k != "compile"}  # compiling changes no result
     key = json.dumps([model, params, cycles, [round(float(t), 12) for t in target], options], sort_keys=True, default=list)
     return hashlib.sha1(key.encode()).hexdigest()[:16]
 
@@ -236,7 +241,7 @@ def _planners() -> dict[str, Any]:
 
 def run_chunk(model: str, params: Mapping[str, Any], cycles: int, options: Mapping[str, Any], chunk: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
     """Solve one chunk of targets of one group, in order, warm-starting each from the last."""
-    from . import models
+    from . import compiled, models
     from .planner import Planner
 
     key = json.dumps([model, params, cycles, options], sort_keys=True, default=list)
@@ -245,7 +250,10 @@ def run_chunk(model: str, params: Mapping[str, Any], cycles: int, options: Mappi
     planner, error = cache.get(key), None
     if planner is None:
         try:
-            planner = cache[key] = Planner(models.create(model, **params), cycles=cycles, **options)
+            opts = dict(options)
+            if opts.get("compile") == "auto":  # decided where the task runs; a free duration cannot compile
+                opts["compile"] = compiled.available() and not isinstance(opts.get("duration"), (list, tuple))
+            planner = cache[key] = Planner(models.create(model, **params), cycles=cycles, **opts)
         except GaitoptError as exc:
             error = f"{type(exc).__name__}: {exc}"
     if planner is not None:

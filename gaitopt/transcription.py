@@ -37,6 +37,7 @@ import numpy as np
 
 from . import se2
 from .collocation import Basis, basis
+from .compiled import compile_function
 from .problem import PlanningProblem
 
 # CasADi's map may evaluate the per-interval functions on several threads (GAITOPT_THREADS).
@@ -71,8 +72,9 @@ class Transcription:
     targets.
     """
 
-    def __init__(self, problem: PlanningProblem, intervals: int, degree: int, scheme: str) -> None:
+    def __init__(self, problem: PlanningProblem, intervals: int, degree: int, scheme: str, *, compile: bool = False) -> None:
         self.problem = problem
+        self.compiled = bool(compile)
         self.basis: Basis = basis(degree, scheme)
         sw = problem.swimmer
         n, N, d = sw.n_shape, intervals, degree
@@ -91,6 +93,10 @@ class Transcription:
         )
         self.interval_function = self._interval_function()
         self._build()
+
+    def _local(self, function: ca.Function) -> ca.Function:
+        """A per-interval SX function as evaluated in the NLP: compiled when asked for."""
+        return compile_function(function) if self.compiled else function
 
     # ---------------------------------------------------------------- one interval
     def _interval_function(self) -> ca.Function:
@@ -128,14 +134,11 @@ class Transcription:
         )
 
     # ---------------------------------------------------------------- the NLP
-    def _build(self) -> None:
+    def _equations(self, F: ca.Function, w: ca.MX, p: ca.MX) -> tuple[list[ca.MX], list[ca.MX], list[np.ndarray], list[np.ndarray], tuple[ca.MX, ...], ca.MX]:
+        """Equalities, inequalities with their bounds, the costs and T, from interval function F."""
         pb, L = self.problem, self.layout
         n, N, d = L.n, L.intervals, L.degree
-        w = ca.MX.sym("w", L.n_x)
-        p = ca.MX.sym("p", L.n_p)
-        S = ca.reshape(w[L.shape_slice], n, L.n_nodes)
-        G = ca.reshape(w[L.pose_slice], 3, L.n_nodes)
-        Xi = ca.reshape(w[L.velocity_slice], 3, N * d)
+        S, G, Xi = self._mx_blocks(w)
         g_c = p[:3]
         k = 3
         if pb.free_start:
@@ -143,7 +146,7 @@ class Transcription:
         else:
             s0, k = p[k : k + n], k + n
         T = w[L.duration_index] if pb.free_duration else p[k]
-        out = self.interval_function.map(N, *_PARALLEL)(S, G, Xi)
+        out = F.map(N, *_PARALLEL)(S, G, Xi)
         res, s_end, g_end, energy, effort, null_effort, bern, rate = out
         first = [r * (d + 1) for r in range(N)]
         S0, G0 = S[:, first], G[:, first]
@@ -168,21 +171,37 @@ class Transcription:
             m = rate_b.numel()
             lbg += [np.full(m, -np.inf), np.zeros(m)]
             ubg += [np.zeros(m), np.full(m, np.inf)]
-        energy_tau, effort_tau, null_tau = ca.sum2(energy), ca.sum2(effort), ca.sum2(null_effort)
+        costs = (ca.sum2(energy), ca.sum2(effort), ca.sum2(null_effort))
+        return eqs, ineqs, lbg, ubg, costs, T
+
+    def _objective(self, costs: tuple[ca.MX, ...], T: ca.MX) -> ca.MX:
+        pb = self.problem
+        energy_tau, effort_tau, null_tau = costs
         if pb.objective == "energy":
-            f = energy_tau / T + pb.regularization_weight * null_tau / T
-        elif pb.objective == "effort":
-            f = effort_tau / T
-        else:
-            f = T
-        self.nlp = {"x": w, "p": p, "f": f, "g": ca.vertcat(*eqs, *ineqs)}
+            return energy_tau / T + pb.regularization_weight * null_tau / T
+        if pb.objective == "effort":
+            return effort_tau / T
+        return T
+
+    def _build(self) -> None:
+        pb, L = self.problem, self.layout
+        w = ca.MX.sym("w", L.n_x)
+        p = ca.MX.sym("p", L.n_p)
+        # The NLP handed to nlpsol is the SX graph, which CasADi can differentiate and expand
+        # (the constant Jacobian of the linear constraints comes from it). IPOPT's own calls
+        # go to nlp_f, nlp_g and the derivative functions, compiled when asked for.
+        eqs, ineqs, lbg, ubg, costs, T = self._equations(self.interval_function, w, p)
+        self.nlp = {"x": w, "p": p, "f": self._objective(costs, T), "g": ca.vertcat(*eqs, *ineqs)}
         self._linear_constraints = ca.Function("linear_constraints", [w, p], [ca.vertcat(*eqs[1:], *ineqs)])
-        self.nlp_g = ca.Function("constraints", [w, p], [self.nlp["g"]])
+        if self.compiled:
+            eqs, ineqs, _, _, costs, T = self._equations(self._local(self.interval_function), w, p)
+        self.nlp_g = ca.Function("constraints", [w, p], [ca.vertcat(*eqs, *ineqs)])
+        self.nlp_f = ca.Function("objective", [w, p], [self._objective(costs, T)])
         self.lbg = np.concatenate(lbg)
         self.ubg = np.concatenate(ubg)
-        self.n_equalities = n_eq
+        self.n_equalities = sum(e.numel() for e in eqs)
         # per-cycle energy and effort of a solution (without the regularisation term)
-        self.costs = ca.Function("costs", [w, p], [energy_tau / T, effort_tau / T, null_tau / T])
+        self.costs = ca.Function("costs", [w, p], [c / T for c in costs])
         lbx = np.full(L.n_x, -np.inf)
         ubx = np.full(L.n_x, np.inf)
         lbx[L.shape_slice] = np.tile(pb.lower, L.n_nodes)
@@ -233,7 +252,7 @@ class Transcription:
         res = self.interval_function(S, G, Xi)[0]
         J = ca.jacobian(res, z)
         rows, cols = (np.asarray(a) for a in J.sparsity().get_triplet())
-        local = ca.Function("interval_jacobian", [S, G, Xi], [ca.vertcat(*J.nonzeros())], {"cse": True})
+        local = self._local(ca.Function("interval_jacobian", [S, G, Xi], [ca.vertcat(*J.nonzeros())], {"cse": True}))
         to_global = self._local_to_global()
         m = 6 * d
         R = np.concatenate([rows + k * m for k in range(N)])
@@ -250,6 +269,34 @@ class Transcription:
         J_lin = ca.Function("J", [wl, pl], [ca.jacobian(lin, wl)])(np.zeros(L.n_x), np.ones(L.n_p))  # constant
         jac = ca.vertcat(J_res, ca.MX(J_lin))
         return ca.Function("constraint_jacobian", [w, p], [self.nlp_g(w, p), jac], ["x", "p"], ["g", "jac_g_x"])
+
+    def _cost_weights(self, T: ca.MX, lam_f: ca.MX | float = 1.0) -> ca.MX:
+        """Weights of (energy, effort, null effort) per unit tau in the objective, times lam_f."""
+        pb = self.problem
+        scale = {"energy": (1, 0, pb.regularization_weight), "effort": (0, 1, 0), "time": (0, 0, 0)}[pb.objective]
+        return ca.vertcat(*[lam_f * c / T for c in scale])
+
+    def gradient_function(self) -> ca.Function | None:
+        """Objective and its gradient, from one interval's weighted costs (None when T is free)."""
+        pb, L, F = self.problem, self.layout, self.interval_function
+        if pb.free_duration:
+            return None
+        N = L.intervals
+        S, G, Xi, z = self._interval_symbols()
+        weights = ca.SX.sym("weights", 3)
+        _, _, _, energy, effort, null_effort, _, _ = F(S, G, Xi)
+        cost = weights[0] * energy + weights[1] * effort + weights[2] * null_effort
+        local = self._local(ca.Function("interval_gradient", [S, G, Xi, weights], [ca.gradient(cost, z)], {"cse": True}))
+        to_global = self._local_to_global()
+        index = np.concatenate([to_global(np.arange(z.numel()), k) for k in range(N)])
+        order = np.argsort(index)  # every variable belongs to exactly one interval
+        w = ca.MX.sym("x", L.n_x)
+        p = ca.MX.sym("p", L.n_p)
+        blocks = local.map(N, *_PARALLEL)(*self._mx_blocks(w), ca.repmat(self._cost_weights(p[L.n_p - 1]), 1, N))
+        # the interval variables come first; the free start shape and duration (if any) do not
+        # enter the objective here
+        grad = ca.vertcat(ca.vec(blocks)[order.tolist()], ca.MX(L.n_x - index.size, 1))
+        return ca.Function("objective_gradient", [w, p], [self.nlp_f(w, p), grad], ["x", "p"], ["f", "grad_f_x"])
 
     def hessian_function(self) -> ca.Function | None:
         """Exact Hessian of the Lagrangian, assembled from one interval's (None when T is free).
@@ -268,7 +315,7 @@ class Transcription:
         lag = ca.dot(lam, res) + weights[0] * energy + weights[1] * effort + weights[2] * null_effort
         H = ca.triu(ca.hessian(lag, z)[0])
         rows, cols = H.sparsity().get_triplet()
-        local = ca.Function("interval_hessian", [S, G, Xi, lam, weights], [ca.vertcat(*H.nonzeros())], {"cse": True})
+        local = self._local(ca.Function("interval_hessian", [S, G, Xi, lam, weights], [ca.vertcat(*H.nonzeros())], {"cse": True}))
         to_global = self._local_to_global()
         rows, cols = np.asarray(rows), np.asarray(cols)
         R = np.concatenate([to_global(rows, k) for k in range(N)])
@@ -281,9 +328,7 @@ class Transcription:
         p = ca.MX.sym("p", L.n_p)
         lam_f = ca.MX.sym("lam_f")
         lam_g = ca.MX.sym("lam_g", self.lbg.size)
-        T = p[L.n_p - 1]
-        scale = {"energy": (1, 0, pb.regularization_weight), "effort": (0, 1, 0), "time": (0, 0, 0)}[pb.objective]
-        wts = ca.vertcat(*[lam_f * c / T for c in scale])
+        wts = self._cost_weights(p[L.n_p - 1], lam_f)
         lam_res = ca.reshape(lam_g[: 6 * d * N], 6 * d, N)
         blocks = local.map(N, *_PARALLEL)(*self._mx_blocks(w), lam_res, ca.repmat(wts, 1, N))
         nz = ca.vec(blocks)[order.tolist()]

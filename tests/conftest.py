@@ -1,6 +1,13 @@
+import os
+import tempfile
+
 import numpy as np
 import pytest
 from hypothesis import settings
+
+# Compiled libraries (gaitopt.compiled) of this test session go to a fresh directory, not the
+# user's cache; worker processes started by the tests inherit it.
+os.environ["GAITOPT_CACHE"] = tempfile.mkdtemp(prefix="gaitopt-test-cache-")
 
 settings.register_profile("gaitopt", max_examples=20, deadline=None)
 settings.load_profile("gaitopt")

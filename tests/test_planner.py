@@ -206,6 +206,32 @@ def test_a_warm_start_that_lost_its_branch_gives_way_to_a_loop():
     assert fallbacks >= 1
 
 
+@pytest.mark.skipif(not gaitopt.compiled.available(), reason="needs a C compiler")
+def test_compiled_planner_gives_the_same_gaits(tmp_path, monkeypatch):
+    """Compiled C performs the virtual machine's operations: the same iterates, bit for bit."""
+    monkeypatch.setenv("GAITOPT_CACHE", str(tmp_path))
+    sw = models.stretching()
+    plain, fast = Planner(sw, starts=1, intervals=20), Planner(sw, starts=1, intervals=20, compile=True)
+    assert len(list(tmp_path.glob("interval*.so"))) == 4  # equations, Jacobian, gradient, Hessian
+    first = None
+    for target in [(0.05, 0.0, 0.0), (0.052, 0.004, 0.02)]:  # the second one warm-starts
+        a, b = plain.solve(target), fast.solve(target)
+        assert b.stats["start"] == a.stats["start"] and b.iterations == a.iterations
+        assert b.energy == a.energy and b.verification.passed
+        np.testing.assert_array_equal(b.node_shapes, a.node_shapes)
+        first = first or a
+    again = Planner(sw, starts=1, intervals=20, compile=True)  # loads the cached libraries, compiles nothing
+    assert len(list(tmp_path.glob("*.so"))) == 4
+    assert again.solve((0.05, 0.0, 0.0)).energy == first.energy
+
+
+def test_compile_without_a_compiler_is_a_clear_error(monkeypatch):
+    monkeypatch.setenv("PATH", "/nonexistent")
+    monkeypatch.delenv("CC", raising=False)
+    with pytest.raises(errors.CompilerError, match="needs a C compiler"):
+        Planner(models.stretching(), starts=1, intervals=10, compile=True)
+
+
 def test_free_start_is_no_worse():
     sw = models.purcell()
     fixed = plan(sw, (0.02, 0, 0), starts=2)
@@ -246,6 +272,8 @@ def test_progress_reports_each_iteration():
         (dict(scheme="gauss"), "unknown scheme 'gauss'"),
         (dict(max_rate=-1), "max_rate must be a positive"),
         (dict(lower=(0.0, 0.0), upper=(0.0, 1.0)), "lower < upper"),
+        (dict(compile="yes"), "compile must be True or False"),
+        (dict(compile=True, objective="time", duration=(0.5, 2.0), max_rate=1.0), "compile=True needs a fixed duration"),
     ],
 )
 def test_invalid_arguments_are_rejected_before_building(kwargs, match):

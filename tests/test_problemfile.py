@@ -55,6 +55,7 @@ def test_arithmetic_and_variables(tmp_path):
         ("colour = 1\n", "unknown key 'colour' in the file; accepted: model, description"),
         ("[gait]\nspeed = 2\n", "unknown key 'speed' in \\[gait\\]; accepted: cycles, duration"),
         ("[discretisation]\nmesh = 2\n", "unknown key 'mesh' in \\[discretisation\\]; accepted: intervals"),
+        ("[discretisation]\ncompile = 1\n", "discretisation.compile must be true or false"),
         ("[gait]\nstart = { sigma = 1.0, b = 2 }\n", "unknown key 'b' in gait.start; accepted: sigma, a"),
         ("[gait]\ncycles = 1.5\n", "gait.cycles must be an integer"),
         ("[gait]\nobjective = \"speed\"\n", "unknown objective 'speed'"),

@@ -122,6 +122,7 @@ def test_a_failing_task_is_recorded_and_does_not_stop_the_sweep(tmp_path):
         (("x = [0.01, 0.02]", "x = { from = 0, to = 1 }"), "needs exactly the keys from, to, num"),
         (("[gait]", "[gait]\nspeed = 1"), "unknown key 'speed' in \\[gait\\]"),
         (("model = \"purcell\"", "model = \"purcell\"\nextra = 1"), "unknown key 'extra' in the file"),
+        (("chunk = 3", "chunk = 3\ncompile = \"yes\""), 'discretisation.compile must be true, false or "auto"'),
     ],
 )
 def test_bad_sweep_files_are_rejected_before_any_task(tmp_path, change, match):

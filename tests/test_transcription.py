@@ -1,0 +1,38 @@
+"""The hand-assembled derivatives of the NLP agree with CasADi's automatic differentiation."""
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from gaitopt import models
+from gaitopt.problem import make_problem
+from gaitopt.transcription import Transcription
+
+CASES = [
+    ("stretching", {}),
+    ("stretching", {"start": "free"}),
+    ("growing", {}),  # null-effort regularisation and rate bounds
+    ("purcell", {"objective": "effort", "start": "free"}),
+]
+
+
+@pytest.mark.parametrize("name, options", CASES, ids=lambda v: v if isinstance(v, str) else ",".join(v) or "default")
+def test_gradient_jacobian_and_hessian_match_automatic_differentiation(name, options):
+    sw = models.create(name)
+    tr = Transcription(make_problem(sw, **options), 6, 3, "legendre")
+    rng = np.random.default_rng(1)
+    x = rng.uniform(-1, 1, tr.layout.n_x)
+    p = tr.parameters(np.array([0.02, -0.01, 0.05]))
+    lam_g = rng.normal(size=tr.lbg.size)
+    w, pp, f, g = tr.nlp["x"], tr.nlp["p"], tr.nlp["f"], tr.nlp["g"]
+    lam = ca.MX.sym("lam", tr.lbg.size)
+    auto = ca.Function("auto", [w, pp, lam], [ca.gradient(f, w), ca.jacobian(g, w), ca.triu(ca.hessian(f + ca.dot(lam, g), w)[0])])
+    grad_ref, jac_ref, hess_ref = (np.asarray(ca.densify(v)) for v in auto(x, p, lam_g))
+    scale = lambda a: 1e-10 * max(1.0, np.abs(a).max())  # noqa: E731
+    f_val, grad = tr.gradient_function()(x, p)
+    assert float(f_val) == pytest.approx(float(ca.Function("f", [w, pp], [f])(x, p)), rel=1e-12)
+    np.testing.assert_allclose(np.asarray(grad).ravel(), grad_ref.ravel(), atol=scale(grad_ref))
+    g_val, jac = tr.jacobian_function()(x, p)
+    np.testing.assert_allclose(np.asarray(ca.densify(jac)), jac_ref, atol=scale(jac_ref))
+    hess = tr.hessian_function()(x, p, 1.0, lam_g)
+    np.testing.assert_allclose(np.asarray(ca.densify(hess)), hess_ref, atol=scale(hess_ref))
