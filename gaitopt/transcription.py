@@ -95,7 +95,12 @@ class Transcription:
         self._build()
 
     def _local(self, function: ca.Function) -> ca.Function:
-        """A per-interval SX function as evaluated in the NLP: compiled when asked for."""
+        """A per-interval SX function as evaluated in the NLP: compiled when asked for.
+
+        The derivative functions are built with common-subexpression elimination only when
+        compiled: it shortens the C code, but in the virtual machine it costs more at build
+        time (~0.1 s) than it saves in a solve.
+        """
         return compile_function(function) if self.compiled else function
 
     # ---------------------------------------------------------------- one interval
@@ -252,7 +257,7 @@ class Transcription:
         res = self.interval_function(S, G, Xi)[0]
         J = ca.jacobian(res, z)
         rows, cols = (np.asarray(a) for a in J.sparsity().get_triplet())
-        local = self._local(ca.Function("interval_jacobian", [S, G, Xi], [ca.vertcat(*J.nonzeros())], {"cse": True}))
+        local = self._local(ca.Function("interval_jacobian", [S, G, Xi], [ca.vertcat(*J.nonzeros())], {"cse": self.compiled}))
         to_global = self._local_to_global()
         m = 6 * d
         R = np.concatenate([rows + k * m for k in range(N)])
@@ -286,7 +291,7 @@ class Transcription:
         weights = ca.SX.sym("weights", 3)
         _, _, _, energy, effort, null_effort, _, _ = F(S, G, Xi)
         cost = weights[0] * energy + weights[1] * effort + weights[2] * null_effort
-        local = self._local(ca.Function("interval_gradient", [S, G, Xi, weights], [ca.gradient(cost, z)], {"cse": True}))
+        local = self._local(ca.Function("interval_gradient", [S, G, Xi, weights], [ca.gradient(cost, z)], {"cse": self.compiled}))
         to_global = self._local_to_global()
         index = np.concatenate([to_global(np.arange(z.numel()), k) for k in range(N)])
         order = np.argsort(index)  # every variable belongs to exactly one interval
@@ -315,7 +320,7 @@ class Transcription:
         lag = ca.dot(lam, res) + weights[0] * energy + weights[1] * effort + weights[2] * null_effort
         H = ca.triu(ca.hessian(lag, z)[0])
         rows, cols = H.sparsity().get_triplet()
-        local = self._local(ca.Function("interval_hessian", [S, G, Xi, lam, weights], [ca.vertcat(*H.nonzeros())], {"cse": True}))
+        local = self._local(ca.Function("interval_hessian", [S, G, Xi, lam, weights], [ca.vertcat(*H.nonzeros())], {"cse": self.compiled}))
         to_global = self._local_to_global()
         rows, cols = np.asarray(rows), np.asarray(cols)
         R = np.concatenate([to_global(rows, k) for k in range(N)])
