@@ -298,9 +298,10 @@ class Transcription:
         w = ca.MX.sym("x", L.n_x)
         p = ca.MX.sym("p", L.n_p)
         blocks = local.map(N, *_PARALLEL)(*self._mx_blocks(w), ca.repmat(self._cost_weights(p[L.n_p - 1]), 1, N))
-        # the interval variables come first; the free start shape and duration (if any) do not
-        # enter the objective here
-        grad = ca.vertcat(ca.vec(blocks)[order.tolist()], ca.MX(L.n_x - index.size, 1))
+        # The interval variables come first; the free start shape and duration (if any) do not
+        # enter the objective here. IPOPT takes the gradient's nonzeros as a dense vector, so
+        # it must be structurally dense.
+        grad = ca.densify(ca.vertcat(ca.vec(blocks)[order.tolist()], ca.MX(L.n_x - index.size, 1)))
         return ca.Function("objective_gradient", [w, p], [self.nlp_f(w, p), grad], ["x", "p"], ["f", "grad_f_x"])
 
     def hessian_function(self) -> ca.Function | None:

@@ -29,7 +29,9 @@ def test_gradient_jacobian_and_hessian_match_automatic_differentiation(name, opt
     auto = ca.Function("auto", [w, pp, lam], [ca.gradient(f, w), ca.jacobian(g, w), ca.triu(ca.hessian(f + ca.dot(lam, g), w)[0])])
     grad_ref, jac_ref, hess_ref = (np.asarray(ca.densify(v)) for v in auto(x, p, lam_g))
     scale = lambda a: 1e-10 * max(1.0, np.abs(a).max())  # noqa: E731
-    f_val, grad = tr.gradient_function()(x, p)
+    gradient = tr.gradient_function()
+    assert gradient.sparsity_out(1).is_dense()  # IPOPT reads the nonzeros as the dense gradient
+    f_val, grad = gradient(x, p)
     assert float(f_val) == pytest.approx(float(ca.Function("f", [w, pp], [f])(x, p)), rel=1e-12)
     np.testing.assert_allclose(np.asarray(grad).ravel(), grad_ref.ravel(), atol=scale(grad_ref))
     g_val, jac = tr.jacobian_function()(x, p)
