@@ -38,7 +38,8 @@ class Gait:
     """A periodic gait: K repetitions of one shape loop of duration T.
 
     The gait is stored as its collocation polynomials (``node_shapes``, ``node_poses``:
-    values at the nodes of each of the N intervals of one cycle) and sampled densely by
+    values at the nodes of each of the N intervals of one cycle, whose boundaries in
+    normalised time are ``mesh``) and sampled densely by
     :meth:`sample` anywhere in ``[0, K T]``. ``energy`` and ``effort`` are totals over the
     K cycles. ``verification`` is the independent re-integration (:func:`gaitopt.verify`).
     """
@@ -61,9 +62,12 @@ class Gait:
     node_poses: np.ndarray = field(repr=False)  # (N, d+1, 3)
     stats: Mapping[str, Any] = field(repr=False)
     verification: Any = field(repr=False, default=None)
+    mesh: Any = field(repr=False, default=None)  # N + 1 interval boundaries in [0, 1]; None: uniform
 
     def __post_init__(self) -> None:
-        for name in ("target", "node_shapes", "node_poses"):
+        if self.mesh is None:
+            object.__setattr__(self, "mesh", np.linspace(0.0, 1.0, self.intervals + 1))
+        for name in ("target", "node_shapes", "node_poses", "mesh"):
             object.__setattr__(self, name, _frozen(getattr(self, name)))
         object.__setattr__(self, "status", Status(self.status))
         object.__setattr__(self, "stats", MappingProxyType(dict(self.stats)))
@@ -88,7 +92,8 @@ class Gait:
     def times(self) -> np.ndarray:
         """Node times over all K cycles (and the final time ``K T``)."""
         b = basis(self.degree, self.scheme)
-        one = ((np.arange(self.intervals)[:, None] + b.tau[None, :]) / self.intervals).ravel()
+        lo, width = self.mesh[:-1], np.diff(self.mesh)
+        one = (lo[:, None] + width[:, None] * b.tau[None, :]).ravel()
         t = (np.arange(self.cycles)[:, None] + one[None, :]).ravel() * self.duration
         return np.unique(np.concatenate([t, [self.cycles * self.duration]]))
 
@@ -115,11 +120,12 @@ class Gait:
         tt = np.clip(t, 0.0, total) / T
         cycle = np.minimum(np.floor(tt), self.cycles - 1)
         tau = tt - cycle
-        k = np.minimum(np.floor(tau * N), N - 1).astype(int)
-        x = tau * N - k
+        k = np.clip(np.searchsorted(self.mesh, tau, side="right") - 1, 0, N - 1)
+        width = np.diff(self.mesh)[k]
+        x = (tau - self.mesh[k]) / width
         L, dL = b.values(x), b.derivatives(x)
         shapes = np.einsum("tr,trn->tn", L, self.node_shapes[k])
-        controls = np.einsum("tr,trn->tn", dL, self.node_shapes[k]) * N / T
+        controls = np.einsum("tr,trn->tn", dL, self.node_shapes[k]) / (width * T)[:, None]
         local = np.einsum("tr,trn->tn", L, self.node_poses[k])
         gc = self.cycle_displacement
         poses = np.empty_like(local)
@@ -147,6 +153,7 @@ class Gait:
             "build_time": self.build_time,
             "solve_time": self.solve_time,
             "intervals": self.intervals,
+            "mesh": self.mesh.tolist(),
             "degree": self.degree,
             "scheme": self.scheme,
             "node_shapes": self.node_shapes.tolist(),
@@ -188,6 +195,7 @@ class Gait:
             node_poses=data["node_poses"],
             stats=data.get("stats", {}),
             verification=None if ver is None else Verification(**{**ver, "pose_error": tuple(ver["pose_error"])}),
+            mesh=data.get("mesh"),
         )
 
     @classmethod

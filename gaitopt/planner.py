@@ -8,6 +8,7 @@ Typical use::
 
 from __future__ import annotations
 
+import heapq
 import time
 from dataclasses import dataclass, replace
 from typing import Any, Callable, Mapping, Sequence
@@ -23,7 +24,7 @@ from .errors import InputError, PlanningError, UncontrollableError
 from .gait import Gait, Status
 from .problem import Objective, PlanningProblem, Start, cycle_displacement, make_problem, validate_target
 from .transcription import Transcription
-from .verification import DEFAULT_TOLERANCE, verify
+from .verification import DEFAULT_TOLERANCE, interval_defects, verify
 
 _IPOPT_DEFAULTS: dict[str, Any] = {
     "tol": 1e-10,
@@ -113,6 +114,40 @@ class _Attempt:
         return self.status in _CONVERGED
 
 
+def _validate_mesh(mesh: Sequence[float]) -> np.ndarray:
+    try:
+        m = np.asarray(mesh, dtype=float).ravel()
+    except (TypeError, ValueError):
+        raise InputError(f"mesh must be a sequence of numbers from 0 to 1, got {mesh!r}") from None
+    if m.size < 2 or not np.all(np.isfinite(m)) or m[0] != 0.0 or m[-1] != 1.0 or np.any(np.diff(m) <= 0):
+        raise InputError(f"mesh must be increasing interval boundaries from 0 to 1 (at least two), got {m.tolist()!r}")
+    return m
+
+
+def refined_mesh(mesh: np.ndarray, defects: np.ndarray, tolerance: float, reduction: float = 4.0) -> np.ndarray:
+    """Halve, repeatedly, the intervals of ``mesh`` whose local errors ``defects`` are largest.
+
+    Halving an interval is predicted to divide its error by ``reduction`` (4: a kink of the
+    control inside it, the usual reason for a failed verification; smooth parts gain far
+    more), shared between the halves. The largest predicted error is halved until their sum
+    is below ``tolerance / 4``, at most doubling the number of intervals; where the error is
+    a kink, this adds a few levels of small intervals around it and leaves the rest alone.
+    """
+    mesh, defects = np.asarray(mesh, float), np.asarray(defects, float)
+    heap = [(-e, a, b) for e, a, b in zip(defects, mesh[:-1], mesh[1:])]
+    heapq.heapify(heap)
+    total, added = float(defects.sum()), 0
+    while heap and (added == 0 or total > tolerance / 4) and added < defects.size:
+        e, a, b = heapq.heappop(heap)
+        e, m = -e, (a + b) / 2
+        total -= e * (1 - 1 / reduction)
+        half = e / (2 * reduction)
+        heapq.heappush(heap, (-half, a, m))
+        heapq.heappush(heap, (-half, m, b))
+        added += 1
+    return np.array(sorted({a for _, a, _ in heap} | {1.0}))
+
+
 class Planner:
     """A gait planner: the NLP of one problem, built once, solved for many targets.
 
@@ -152,10 +187,15 @@ class Planner:
         Refuse (``UncontrollableError``) a model that is not gait controllable at the start shape.
     verify_tolerance
         Largest accepted verified pose error, loop closure and collocation disagreement.
+    mesh
+        Interval boundaries in normalised time (increasing, from 0 to 1) for an unequal
+        mesh; it sets the number of intervals, overriding ``intervals``. Default: equal.
     refine
-        How many times a converged gait that fails verification is re-solved on a mesh of
-        twice the intervals, warm-started from it (0 disables). Gaits that ride a bound
-        have kinks inside intervals and may need it.
+        How many times a converged gait that fails verification is re-solved on a refined
+        mesh, warm-started from it (0 disables). The intervals whose own integration error
+        (:func:`gaitopt.verification.interval_defects`) is largest are halved until the
+        predicted error is a quarter of the tolerance. Gaits that ride a bound have kinks
+        inside a few intervals and need it there.
     compile
         Evaluate the per-interval functions as compiled C (:mod:`gaitopt.compiled`):
         IPOPT iterations about twice as fast, for seconds of compiling once per model
@@ -171,6 +211,7 @@ class Planner:
         duration: float | Sequence[float] = 1.0,
         objective: Objective = "energy",
         intervals: int = 40,
+        mesh: Sequence[float] | None = None,
         degree: int = 3,
         scheme: Scheme = "legendre",
         start: Start = None,
@@ -194,6 +235,9 @@ class Planner:
         for name, value, lo in (("intervals", intervals, 1), ("degree", degree, 1), ("starts", starts, 1), ("refine", refine, 0)):
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < lo:
                 raise InputError(f"{name} must be an integer >= {lo}, got {value!r}")
+        if mesh is not None:
+            mesh = _validate_mesh(mesh)
+            intervals = mesh.size - 1
         if degree > 9:
             raise InputError(f"degree must be at most 9, got {degree}")
         if scheme not in SCHEMES:
@@ -216,6 +260,7 @@ class Planner:
                 )
         self.problem: PlanningProblem = problem
         self.intervals, self.degree, self.scheme = int(intervals), int(degree), scheme
+        self.mesh = mesh
         self.starts = int(starts)
         self.verify_tolerance = float(verify_tolerance)
         self.refine = int(refine)
@@ -226,7 +271,7 @@ class Planner:
         )
         self._refined: Planner | None = None
         self._use_refined = False
-        self.transcription = Transcription(problem, self.intervals, self.degree, scheme, compile=compile)
+        self.transcription = Transcription(problem, self.intervals, self.degree, scheme, mesh=mesh, compile=compile)
         tr = self.transcription
         self._options = options
         self._hessian = tr.hessian_function()
@@ -399,6 +444,7 @@ class Planner:
             build_time=self.build_time,
             solve_time=solve_time,
             intervals=self.intervals,
+            mesh=tr.mesh,
             degree=self.degree,
             scheme=self.scheme,
             node_shapes=shapes,
@@ -419,8 +465,9 @@ class Planner:
         if failed_verification is not None and self.refine > 0:
             self._last, self._last_g_c = converged[0], cycle_displacement(g_star, self.problem.cycles)  # best warm start here
             if self._refined is None:
+                fine_mesh = refined_mesh(self.transcription.mesh, interval_defects(failed_verification), self.verify_tolerance)
                 self._refined = Planner(
-                    self.problem.swimmer, intervals=2 * self.intervals, starts=self.starts, refine=self.refine - 1, **self._settings
+                    self.problem.swimmer, mesh=fine_mesh, starts=self.starts, refine=self.refine - 1, **self._settings
                 )
             self._use_refined = True
             fine = self._refined.solve(g_star, initial_guess=failed_verification, throw=throw, starts=1)

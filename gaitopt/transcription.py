@@ -1,6 +1,7 @@
 """Direct collocation of a :class:`~gaitopt.problem.PlanningProblem` into an NLP.
 
-Time is normalised, ``t = T tau`` with ``tau`` in [0, 1], split into N equal intervals.
+Time is normalised, ``t = T tau`` with ``tau`` in [0, 1], split into N intervals (equal
+unless the planner refined the mesh locally).
 On each interval the shape ``s`` and the pose ``g = (x, y, theta)`` are polynomials of
 degree d through their node values. The shape rate is the derivative of the shape
 polynomial, ``v = ds/dtau = T u``, so no separate control variable is needed, and the
@@ -72,9 +73,14 @@ class Transcription:
     targets.
     """
 
-    def __init__(self, problem: PlanningProblem, intervals: int, degree: int, scheme: str, *, compile: bool = False) -> None:
+    def __init__(
+        self, problem: PlanningProblem, intervals: int, degree: int, scheme: str, *, mesh: np.ndarray | None = None, compile: bool = False
+    ) -> None:
         self.problem = problem
         self.compiled = bool(compile)
+        # interval widths in normalised time (summing to 1); uniform unless refined locally
+        self.widths = np.full(intervals, 1.0 / intervals) if mesh is None else np.diff(np.asarray(mesh, float))
+        self._H = ca.DM(self.widths).T  # 1 x N, mapped over the intervals
         self.basis: Basis = basis(degree, scheme)
         sw = problem.swimmer
         n, N, d = sw.n_shape, intervals, degree
@@ -106,8 +112,8 @@ class Transcription:
     # ---------------------------------------------------------------- one interval
     def _interval_function(self) -> ca.Function:
         sw, b, pb = self.problem.swimmer, self.basis, self.problem
-        n, d, N = sw.n_shape, self.basis.degree, self.layout.intervals
-        h = 1.0 / N
+        n, d = sw.n_shape, self.basis.degree
+        h = ca.SX.sym("h")  # the interval's width in normalised time
         S = ca.SX.sym("S", n, d + 1)
         G = ca.SX.sym("G", 3, d + 1)
         Xi = ca.SX.sym("Xi", 3, d)
@@ -135,7 +141,8 @@ class Transcription:
             ca.vec(ca.mtimes(S, b.bernstein_rate) / h),  # n x d Bernstein coefficients of ds/dtau
         ]
         return ca.Function(
-            "interval", [S, G, Xi], outputs, ["S", "G", "Xi"], ["residual", "s_end", "g_end", "energy", "effort", "null_effort", "bern", "rate"]
+            "interval", [S, G, Xi, h], outputs, ["S", "G", "Xi", "h"],
+            ["residual", "s_end", "g_end", "energy", "effort", "null_effort", "bern", "rate"],
         )
 
     # ---------------------------------------------------------------- the NLP
@@ -151,7 +158,7 @@ class Transcription:
         else:
             s0, k = p[k : k + n], k + n
         T = w[L.duration_index] if pb.free_duration else p[k]
-        out = F.map(N, *_PARALLEL)(S, G, Xi)
+        out = F.map(N, *_PARALLEL)(S, G, Xi, self._H)
         res, s_end, g_end, energy, effort, null_effort, bern, rate = out
         first = [r * (d + 1) for r in range(N)]
         S0, G0 = S[:, first], G[:, first]
@@ -254,10 +261,11 @@ class Transcription:
         L = self.layout
         N, d = L.intervals, L.degree
         S, G, Xi, z = self._interval_symbols()
-        res = self.interval_function(S, G, Xi)[0]
+        h = ca.SX.sym("h")
+        res = self.interval_function(S, G, Xi, h)[0]
         J = ca.jacobian(res, z)
         rows, cols = (np.asarray(a) for a in J.sparsity().get_triplet())
-        local = self._local(ca.Function("interval_jacobian", [S, G, Xi], [ca.vertcat(*J.nonzeros())], {"cse": self.compiled}))
+        local = self._local(ca.Function("interval_jacobian", [S, G, Xi, h], [ca.vertcat(*J.nonzeros())], {"cse": self.compiled}))
         to_global = self._local_to_global()
         m = 6 * d
         R = np.concatenate([rows + k * m for k in range(N)])
@@ -267,7 +275,7 @@ class Transcription:
         sparsity = ca.Sparsity(m * N, L.n_x, colind.tolist(), R[order].tolist())
         w = ca.MX.sym("x", L.n_x)
         p = ca.MX.sym("p", L.n_p)
-        blocks = local.map(N, *_PARALLEL)(*self._mx_blocks(w))
+        blocks = local.map(N, *_PARALLEL)(*self._mx_blocks(w), self._H)
         J_res = ca.MX(sparsity, ca.vec(blocks)[order.tolist()])
         wl, pl = ca.SX.sym("w", L.n_x), ca.SX.sym("p", L.n_p)
         lin = self._linear_constraints.expand()(wl, pl)
@@ -289,15 +297,16 @@ class Transcription:
         N = L.intervals
         S, G, Xi, z = self._interval_symbols()
         weights = ca.SX.sym("weights", 3)
-        _, _, _, energy, effort, null_effort, _, _ = F(S, G, Xi)
+        h = ca.SX.sym("h")
+        _, _, _, energy, effort, null_effort, _, _ = F(S, G, Xi, h)
         cost = weights[0] * energy + weights[1] * effort + weights[2] * null_effort
-        local = self._local(ca.Function("interval_gradient", [S, G, Xi, weights], [ca.gradient(cost, z)], {"cse": self.compiled}))
+        local = self._local(ca.Function("interval_gradient", [S, G, Xi, h, weights], [ca.gradient(cost, z)], {"cse": self.compiled}))
         to_global = self._local_to_global()
         index = np.concatenate([to_global(np.arange(z.numel()), k) for k in range(N)])
         order = np.argsort(index)  # every variable belongs to exactly one interval
         w = ca.MX.sym("x", L.n_x)
         p = ca.MX.sym("p", L.n_p)
-        blocks = local.map(N, *_PARALLEL)(*self._mx_blocks(w), ca.repmat(self._cost_weights(p[L.n_p - 1]), 1, N))
+        blocks = local.map(N, *_PARALLEL)(*self._mx_blocks(w), self._H, ca.repmat(self._cost_weights(p[L.n_p - 1]), 1, N))
         # The interval variables come first; the free start shape and duration (if any) do not
         # enter the objective here. IPOPT takes the gradient's nonzeros as a dense vector, so
         # it must be structurally dense.
@@ -317,11 +326,12 @@ class Transcription:
         S, G, Xi, z = self._interval_symbols()
         lam = ca.SX.sym("lam", 6 * d)
         weights = ca.SX.sym("weights", 3)  # multipliers of energy, effort, null effort
-        res, _, _, energy, effort, null_effort, _, _ = F(S, G, Xi)
+        h = ca.SX.sym("h")
+        res, _, _, energy, effort, null_effort, _, _ = F(S, G, Xi, h)
         lag = ca.dot(lam, res) + weights[0] * energy + weights[1] * effort + weights[2] * null_effort
         H = ca.triu(ca.hessian(lag, z)[0])
         rows, cols = H.sparsity().get_triplet()
-        local = self._local(ca.Function("interval_hessian", [S, G, Xi, lam, weights], [ca.vertcat(*H.nonzeros())], {"cse": self.compiled}))
+        local = self._local(ca.Function("interval_hessian", [S, G, Xi, h, lam, weights], [ca.vertcat(*H.nonzeros())], {"cse": self.compiled}))
         to_global = self._local_to_global()
         rows, cols = np.asarray(rows), np.asarray(cols)
         R = np.concatenate([to_global(rows, k) for k in range(N)])
@@ -336,7 +346,7 @@ class Transcription:
         lam_g = ca.MX.sym("lam_g", self.lbg.size)
         wts = self._cost_weights(p[L.n_p - 1], lam_f)
         lam_res = ca.reshape(lam_g[: 6 * d * N], 6 * d, N)
-        blocks = local.map(N, *_PARALLEL)(*self._mx_blocks(w), lam_res, ca.repmat(wts, 1, N))
+        blocks = local.map(N, *_PARALLEL)(*self._mx_blocks(w), self._H, lam_res, ca.repmat(wts, 1, N))
         nz = ca.vec(blocks)[order.tolist()]
         Hg = ca.MX(sparsity, nz)
         return ca.Function("hessian_of_lagrangian", [w, p, lam_f, lam_g], [Hg], ["x", "p", "lam_f", "lam_g"], ["triu_hess"])
@@ -361,7 +371,7 @@ class Transcription:
         w = np.zeros(L.n_x)
         w[L.shape_slice] = shapes.reshape(L.n_nodes, L.n).ravel()
         w[L.pose_slice] = np.asarray(poses).reshape(L.n_nodes, 3).ravel()
-        v = np.einsum("rj,krn->kjn", b.C, shapes) * L.intervals  # ds/dtau at collocation points
+        v = np.einsum("rj,krn->kjn", b.C, shapes) / self.widths[:, None, None]  # ds/dtau at collocation points
         s_col = shapes[:, 1:, :].reshape(-1, L.n)
         A = self.problem.swimmer.connections(s_col)  # (N d, 3, n)
         w[L.velocity_slice] = np.einsum("ckn,cn->ck", A, v.reshape(-1, L.n)).ravel()
@@ -381,7 +391,12 @@ class Transcription:
         s0 = w[L.start_slice].copy() if L.start_slice is not None else np.array(pb.start)
         return shapes, poses, T, s0
 
+    @property
+    def mesh(self) -> np.ndarray:
+        """Interval boundaries in normalised time, N + 1 values from 0 to 1."""
+        return np.concatenate([[0.0], np.cumsum(self.widths)[:-1], [1.0]])
+
     def node_times(self) -> np.ndarray:
         """Normalised times tau of the nodes, shape (N, d + 1)."""
-        N = self.layout.intervals
-        return (np.arange(N)[:, None] + self.basis.tau[None, :]) / N
+        lo = self.mesh[:-1]
+        return lo[:, None] + self.widths[:, None] * self.basis.tau[None, :]

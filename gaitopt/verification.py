@@ -98,18 +98,17 @@ def verify(gait: "Gait", *, rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_AT
     F = _interval_integrator(sw, d, gait.scheme, rtol, atol).mapaccum(N)
     P = np.stack([gait.node_shapes[k].T.ravel(order="F") for k in range(N)], axis=1)  # vec(nodes) per interval
     state = np.concatenate([gait.node_shapes[0, 0], np.zeros(3)])
-    quad = 0.0
+    energy = 0.0
     first_cycle_end = None
+    h_T = np.diff(gait.mesh) * gait.duration  # interval durations
     for c in range(gait.cycles):
         out = F(x0=state, p=P)
         xf = np.asarray(out["xf"])
         state = xf[:, -1]
-        quad += float(np.sum(np.asarray(out["qf"])))
+        energy += float(np.sum(np.asarray(out["qf"]).ravel() / h_T))  # int (ds/dx)^T M (ds/dx) dx / (h T) per interval
         if c == 0:
             first_cycle_end = state[sw.n_shape :].copy()
     n = sw.n_shape
-    h_T = gait.duration / N
-    energy = quad / h_T  # int (ds/dx)^T M (ds/dx) dx / (h T) per interval
     err = state[n:] - gait.target
     closure = float(np.linalg.norm(state[:n] - gait.node_shapes[0, 0]))
     coll = float(np.linalg.norm(first_cycle_end - gait.cycle_displacement))
@@ -128,3 +127,19 @@ def verify(gait: "Gait", *, rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_AT
         tolerance=float(tolerance),
         passed=passed,
     )
+
+
+def interval_defects(gait: "Gait", *, rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL) -> np.ndarray:
+    """Local error of each interval of one cycle (length N), for mesh refinement.
+
+    Each interval is integrated from its own collocation start state ``(s, g)``, and the
+    result is compared with the collocation state at its end (the next interval's start;
+    ``(s0, g_c)`` for the last one): the error made in that interval alone.
+    """
+    N = gait.intervals
+    F = _interval_integrator(gait.swimmer, gait.degree, gait.scheme, rtol, atol).map(N)
+    P = np.stack([gait.node_shapes[k].T.ravel(order="F") for k in range(N)], axis=1)
+    starts = np.hstack([gait.node_shapes[:, 0, :], gait.node_poses[:, 0, :]]).T  # (n + 3, N)
+    ends = np.hstack([starts[:, 1:], np.concatenate([gait.node_shapes[0, 0], gait.cycle_displacement])[:, None]])
+    xf = np.asarray(F(x0=starts, p=P)["xf"])
+    return np.linalg.norm(xf - ends, axis=0)

@@ -232,6 +232,45 @@ def test_compile_without_a_compiler_is_a_clear_error(monkeypatch):
         Planner(models.stretching(), starts=1, intervals=10, compile=True)
 
 
+def test_refinement_is_local_to_the_kinks(tmp_path):
+    """Sliding forward rides its slide-rate bound: the mesh is refined around the kink only."""
+    sw = models.sliding()
+    coarse = plan(sw, (0.05 * sw.length_scale, 0.0, 0.0), starts=1, refine=0, throw=False)
+    assert coarse.status is Status.VERIFICATION_FAILED
+    defects = gaitopt.verification.interval_defects(coarse)
+    assert defects.sum() == pytest.approx(coarse.verification.pose_error_norm, rel=0.5)  # local errors add up
+    g = plan(sw, (0.05 * sw.length_scale, 0.0, 0.0), starts=1)
+    _check_gait(g, "sliding")
+    assert g.stats["refined_from"] == 40 and 40 < g.intervals < 80
+    widths = np.diff(g.mesh)
+    worst = np.argmax(defects)
+    assert widths.min() < 1 / 80 and widths.max() == pytest.approx(1 / 40)
+    k = np.searchsorted(g.mesh, (worst + 0.5) / 40) - 1
+    assert widths[k] == pytest.approx(widths.min())  # the smallest intervals sit where the coarse error was
+    path = tmp_path / "refined.json"
+    g.save(path)
+    again = Gait.load(path)
+    assert again == g
+    np.testing.assert_array_equal(again.mesh, g.mesh)
+    assert verify(again).pose_error == g.verification.pose_error
+
+
+def test_refined_mesh_and_mesh_validation():
+    from gaitopt.planner import refined_mesh
+
+    mesh = np.linspace(0, 1, 11)
+    defects = np.full(10, 1e-12)
+    defects[3] = 1e-5
+    fine = refined_mesh(mesh, defects, 1e-6)
+    assert fine[0] == 0 and fine[-1] == 1 and np.all(np.diff(fine) > 0)
+    new = np.setdiff1d(fine, mesh)
+    assert new.size >= 3 and np.all((new > 0.3) & (new < 0.4))  # only inside the bad interval
+    assert refined_mesh(mesh, np.full(10, 1.0), 1e-6).size == 21  # at most doubled
+    for bad in [(0.0, 0.5), (0.0, 0.6, 0.4, 1.0), (0.1, 1.0), "fine"]:
+        with pytest.raises(errors.InputError, match="mesh must"):
+            Planner(models.stretching(), mesh=bad)
+
+
 def test_free_start_is_no_worse():
     sw = models.purcell()
     fixed = plan(sw, (0.02, 0, 0), starts=2)

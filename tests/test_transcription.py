@@ -13,13 +13,16 @@ CASES = [
     ("stretching", {"start": "free"}),
     ("growing", {}),  # null-effort regularisation and rate bounds
     ("purcell", {"objective": "effort", "start": "free"}),
+    ("sliding", {"mesh": (0.0, 0.1, 0.15, 0.4, 0.7, 0.9, 1.0)}),  # unequal intervals, rate bounds
 ]
 
 
-@pytest.mark.parametrize("name, options", CASES, ids=lambda v: v if isinstance(v, str) else ",".join(v) or "default")
+@pytest.mark.parametrize("name, options", CASES, ids=lambda v: v if isinstance(v, str) else ",".join(v) or "uniform")
 def test_gradient_jacobian_and_hessian_match_automatic_differentiation(name, options):
     sw = models.create(name)
-    tr = Transcription(make_problem(sw, **options), 6, 3, "legendre")
+    options = dict(options)
+    mesh = options.pop("mesh", None)
+    tr = Transcription(make_problem(sw, **options), 6, 3, "legendre", mesh=mesh)
     rng = np.random.default_rng(1)
     x = rng.uniform(-1, 1, tr.layout.n_x)
     p = tr.parameters(np.array([0.02, -0.01, 0.05]))
