@@ -77,7 +77,7 @@ def compile_function(function: ca.Function) -> ca.Function:
             partial = target.with_name(f"{target.name}.{os.getpid()}.tmp")
             cmd = [cc, *_FLAGS, str(Path(tmp, f"{name}.c")), "-o", str(partial), "-lm"]
             try:
-                run = subprocess.run(cmd, capture_output=True, text=True, timeout=_TIMEOUT)
+                run = subprocess.run(cmd, capture_output=True, text=True, timeout=_TIMEOUT, check=False)
             except (OSError, subprocess.TimeoutExpired) as exc:
                 raise CompilerError(f"compiling {name} with {cc} failed: {exc}") from None
             if run.returncode != 0:

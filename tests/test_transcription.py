@@ -17,6 +17,10 @@ CASES = [
 ]
 
 
+def _scale(a):
+    return 1e-10 * max(1.0, np.abs(a).max())
+
+
 @pytest.mark.parametrize("name, options", CASES, ids=lambda v: v if isinstance(v, str) else ",".join(v) or "uniform")
 def test_gradient_jacobian_and_hessian_match_automatic_differentiation(name, options):
     sw = models.create(name)
@@ -31,13 +35,13 @@ def test_gradient_jacobian_and_hessian_match_automatic_differentiation(name, opt
     lam = ca.MX.sym("lam", tr.lbg.size)
     auto = ca.Function("auto", [w, pp, lam], [ca.gradient(f, w), ca.jacobian(g, w), ca.triu(ca.hessian(f + ca.dot(lam, g), w)[0])])
     grad_ref, jac_ref, hess_ref = (np.asarray(ca.densify(v)) for v in auto(x, p, lam_g))
-    scale = lambda a: 1e-10 * max(1.0, np.abs(a).max())  # noqa: E731
     gradient = tr.gradient_function()
     assert gradient.sparsity_out(1).is_dense()  # IPOPT reads the nonzeros as the dense gradient
     f_val, grad = gradient(x, p)
     assert float(f_val) == pytest.approx(float(ca.Function("f", [w, pp], [f])(x, p)), rel=1e-12)
-    np.testing.assert_allclose(np.asarray(grad).ravel(), grad_ref.ravel(), atol=scale(grad_ref))
+    np.testing.assert_allclose(np.asarray(grad).ravel(), grad_ref.ravel(), atol=_scale(grad_ref))
     g_val, jac = tr.jacobian_function()(x, p)
-    np.testing.assert_allclose(np.asarray(ca.densify(jac)), jac_ref, atol=scale(jac_ref))
+    np.testing.assert_allclose(np.asarray(g_val).ravel(), np.asarray(ca.Function("g", [w, pp], [g])(x, p)).ravel(), atol=1e-12)
+    np.testing.assert_allclose(np.asarray(ca.densify(jac)), jac_ref, atol=_scale(jac_ref))
     hess = tr.hessian_function()(x, p, 1.0, lam_g)
-    np.testing.assert_allclose(np.asarray(ca.densify(hess)), hess_ref, atol=scale(hess_ref))
+    np.testing.assert_allclose(np.asarray(ca.densify(hess)), hess_ref, atol=_scale(hess_ref))
