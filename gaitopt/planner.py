@@ -132,6 +132,7 @@ def refined_mesh(mesh: np.ndarray, defects: np.ndarray, tolerance: float, reduct
     more), shared between the halves. The largest predicted error is halved until their sum
     is below ``tolerance / 4``, at most doubling the number of intervals; where the error is
     a kink, this adds a few levels of small intervals around it and leaves the rest alone.
+    The neighbours of every refined interval are halved once as well.
     """
     mesh, defects = np.asarray(mesh, float), np.asarray(defects, float)
     heap = [(-e, a, b) for e, a, b in zip(defects, mesh[:-1], mesh[1:])]
@@ -145,7 +146,15 @@ def refined_mesh(mesh: np.ndarray, defects: np.ndarray, tolerance: float, reduct
         heapq.heappush(heap, (-half, a, m))
         heapq.heappush(heap, (-half, m, b))
         added += 1
-    return np.array(sorted({a for _, a, _ in heap} | {1.0}))
+    points = {a for _, a, _ in heap} | {1.0}
+    # The re-optimised gait moves its kinks a little: halve the neighbours of every refined
+    # interval too, so that a kink that moves stays in fine intervals.
+    refined = [k for k in range(defects.size) if any(mesh[k] < q < mesh[k + 1] for q in points)]
+    for k in refined:
+        for j in (k - 1, k + 1):
+            if 0 <= j < defects.size and j not in refined:
+                points.add((mesh[j] + mesh[j + 1]) / 2)
+    return np.array(sorted(points))
 
 
 class Planner:
@@ -192,10 +201,11 @@ class Planner:
         mesh; it sets the number of intervals, overriding ``intervals``. Default: equal.
     refine
         How many times a converged gait that fails verification is re-solved on a refined
-        mesh, warm-started from it (0 disables). The intervals whose own integration error
-        (:func:`gaitopt.verification.interval_defects`) is largest are halved until the
-        predicted error is a quarter of the tolerance. Gaits that ride a bound have kinks
-        inside a few intervals and need it there.
+        mesh, warm-started from it (0 disables). The first time, the intervals whose own
+        integration error (:func:`gaitopt.verification.interval_defects`) is largest are
+        halved (repeatedly) until the predicted error is a quarter of the tolerance; if that
+        mesh fails too, every interval is halved. Gaits that ride a bound have kinks inside
+        a few intervals and need it there.
     compile
         Evaluate the per-interval functions as compiled C (:mod:`gaitopt.compiled`):
         IPOPT iterations about twice as fast, for seconds of compiling once per model
@@ -465,7 +475,11 @@ class Planner:
         if failed_verification is not None and self.refine > 0:
             self._last, self._last_g_c = converged[0], cycle_displacement(g_star, self.problem.cycles)  # best warm start here
             if self._refined is None:
-                fine_mesh = refined_mesh(self.transcription.mesh, interval_defects(failed_verification), self.verify_tolerance)
+                mesh = self.transcription.mesh
+                if self.mesh is None:  # first refinement: around the worst intervals
+                    fine_mesh = refined_mesh(mesh, interval_defects(failed_verification), self.verify_tolerance)
+                else:  # a refined (or given) mesh that still fails: halve every interval
+                    fine_mesh = np.sort(np.concatenate([mesh, (mesh[:-1] + mesh[1:]) / 2]))
                 self._refined = Planner(
                     self.problem.swimmer, mesh=fine_mesh, starts=self.starts, refine=self.refine - 1, **self._settings
                 )

@@ -264,7 +264,9 @@ def test_refined_mesh_and_mesh_validation():
     fine = refined_mesh(mesh, defects, 1e-6)
     assert fine[0] == 0 and fine[-1] == 1 and np.all(np.diff(fine) > 0)
     new = np.setdiff1d(fine, mesh)
-    assert new.size >= 3 and np.all((new > 0.3) & (new < 0.4))  # only inside the bad interval
+    inside = new[(new > 0.3) & (new < 0.4)]
+    assert inside.size >= 3  # several levels inside the bad interval
+    np.testing.assert_allclose(np.setdiff1d(new, inside), [0.25, 0.45])  # its neighbours halved once, nothing else
     assert refined_mesh(mesh, np.full(10, 1.0), 1e-6).size == 21  # at most doubled
     for bad in [(0.0, 0.5), (0.0, 0.6, 0.4, 1.0), (0.1, 1.0), "fine"]:
         with pytest.raises(errors.InputError, match="mesh must"):
