@@ -209,7 +209,7 @@ class Planner:
     compile
         Evaluate the per-interval functions as compiled C (:mod:`gaitopt.compiled`):
         IPOPT iterations about twice as fast, for seconds of compiling once per model
-        and mesh (cached on disk). Worth it for many solves of one planner; needs a C
+        and discretisation (cached on disk). Worth it for many solves of one planner; needs a C
         compiler and a fixed duration.
     """
 
