@@ -20,7 +20,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from types import MappingProxyType
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any, Callable, Iterator, Mapping, Sequence
 
 import casadi as ca
 import numpy as np
@@ -196,53 +196,44 @@ class Swimmer:
             )
         return ca.Function(f"segment_{k}", [self.shape_symbol, eta], [p, ca.SX(seg.lo), ca.SX(seg.hi)])
 
-    def _rft_matrices(self, segs: Sequence[Segment], eta: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX]:
+    def _quadrature(self, segs: Sequence[Segment], eta: ca.SX) -> Iterator[tuple[ca.SX, ca.SX, ca.SX, ca.SX]]:
+        """At each Gauss point of each segment: line element dl, unit tangent t, position p
+        and dp/ds (velocity per unit shape rate), as SX expressions of the shape."""
         s = self.shape_symbol
+        for seg in segs:
+            p = ca.SX(seg.position)
+            lo, hi = ca.SX(seg.lo), ca.SX(seg.hi)
+            dp_deta = ca.jacobian(p, eta)
+            dp_ds = ca.jacobian(p, s)
+            speed = ca.norm_2(dp_deta)
+            t = dp_deta / speed
+            for x, w in zip(_GAUSS_X, _GAUSS_W):
+                eta_q = lo + (hi - lo) * (x + 1) / 2
+                dl = w * (hi - lo) / 2 * ca.substitute(speed, eta, eta_q)
+                yield dl, ca.substitute(t, eta, eta_q), ca.substitute(p, eta, eta_q), ca.substitute(dp_ds, eta, eta_q)
+
+    def _rft_matrices(self, segs: Sequence[Segment], eta: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX]:
         n = self.n_shape
         R = ca.SX.zeros(3, 3)
         V = ca.SX.zeros(3, n)
         W = ca.SX.zeros(n, n)
-        for seg in segs:
-            p = ca.SX(seg.position)
-            lo, hi = ca.SX(seg.lo), ca.SX(seg.hi)
-            dp_deta = ca.jacobian(p, eta)
-            dp_ds = ca.jacobian(p, s)
-            speed = ca.norm_2(dp_deta)
-            t = dp_deta / speed
+        for dl, t, pq, Bu in self._quadrature(segs, eta):
             nrm = ca.mtimes(_J, t)
-            K = self.c_par * ca.mtimes(t, t.T) + self.c_perp * ca.mtimes(nrm, nrm.T)
-            for x, w in zip(_GAUSS_X, _GAUSS_W):
-                eta_q = lo + (hi - lo) * (x + 1) / 2
-                dl = w * (hi - lo) / 2 * ca.substitute(speed, eta, eta_q)
-                Kq = ca.substitute(K, eta, eta_q)
-                pq = ca.substitute(p, eta, eta_q)
-                Bxi = ca.horzcat(ca.DM.eye(2), ca.mtimes(_J, pq))  # velocity per unit xi
-                Bu = ca.substitute(dp_ds, eta, eta_q)  # velocity per unit shape rate
-                R += dl * ca.mtimes([Bxi.T, Kq, Bxi])
-                V += dl * ca.mtimes([Bxi.T, Kq, Bu])
-                W += dl * ca.mtimes([Bu.T, Kq, Bu])
+            Kq = self.c_par * ca.mtimes(t, t.T) + self.c_perp * ca.mtimes(nrm, nrm.T)
+            Bxi = ca.horzcat(ca.DM.eye(2), ca.mtimes(_J, pq))  # velocity per unit xi
+            R += dl * ca.mtimes([Bxi.T, Kq, Bxi])
+            V += dl * ca.mtimes([Bxi.T, Kq, Bu])
+            W += dl * ca.mtimes([Bu.T, Kq, Bu])
         return R, V, W
 
     def _force_and_power(self, segs: Sequence[Segment], eta: ca.SX, xi: ca.SX, u: ca.SX) -> tuple[ca.SX, ca.SX]:
-        s = self.shape_symbol
         force, power = ca.SX.zeros(3), ca.SX(0)
-        for seg in segs:
-            p = ca.SX(seg.position)
-            lo, hi = ca.SX(seg.lo), ca.SX(seg.hi)
-            dp_deta = ca.jacobian(p, eta)
-            dp_ds = ca.jacobian(p, s)
-            speed = ca.norm_2(dp_deta)
-            t = dp_deta / speed
-            for x, w in zip(_GAUSS_X, _GAUSS_W):
-                eta_q = lo + (hi - lo) * (x + 1) / 2
-                dl = w * (hi - lo) / 2 * ca.substitute(speed, eta, eta_q)
-                tq = ca.substitute(t, eta, eta_q)
-                pq = ca.substitute(p, eta, eta_q)
-                vel = xi[:2] + xi[2] * ca.mtimes(_J, pq) + ca.mtimes(ca.substitute(dp_ds, eta, eta_q), u)
-                along, across = ca.dot(tq, vel), tq[0] * vel[1] - tq[1] * vel[0]
-                f = self.c_par * along * tq + self.c_perp * across * ca.mtimes(_J, tq)  # K v, eq. 3.1
-                force += dl * ca.vertcat(f[0], f[1], pq[0] * f[1] - pq[1] * f[0])
-                power += dl * ca.dot(vel, f)
+        for dl, tq, pq, Bu in self._quadrature(segs, eta):
+            vel = xi[:2] + xi[2] * ca.mtimes(_J, pq) + ca.mtimes(Bu, u)
+            along, across = ca.dot(tq, vel), tq[0] * vel[1] - tq[1] * vel[0]
+            f = self.c_par * along * tq + self.c_perp * across * ca.mtimes(_J, tq)  # K v, eq. 3.1
+            force += dl * ca.vertcat(f[0], f[1], pq[0] * f[1] - pq[1] * f[0])
+            power += dl * ca.dot(vel, f)
         return force, power
 
     def _check_physical(self) -> None:
