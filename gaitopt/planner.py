@@ -53,6 +53,10 @@ _WARM: dict[str, Any] = {
     "warm_start_slack_bound_frac": 1e-3,
     "warm_start_mult_bound_push": 1e-3,
 }
+# Secant predictor of a warm start: used when the new target continues the last step (the
+# cosine of the two steps at least _SECANT_MIN_COS, at most _SECANT_MAX_STEP times as long).
+_SECANT_MIN_COS = 0.9
+_SECANT_MAX_STEP = 1.5
 _CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 ProgressCallback = Callable[[int, float, float], None]
 
@@ -295,6 +299,8 @@ class Planner:
         self._warm_solver: ca.Function | None = None
         self._last: _Attempt | None = None
         self._last_g_c: np.ndarray | None = None
+        self._prev: _Attempt | None = None  # the verified solution before the last one
+        self._prev_g_c: np.ndarray | None = None
         self.build_time = time.perf_counter() - t0
 
     def reset(self) -> None:
@@ -304,6 +310,7 @@ class Planner:
         depends only on its own arguments, not on what this planner solved before.
         """
         self._last, self._last_g_c, self._use_refined = None, None, False
+        self._prev, self._prev_g_c = None, None
         if self._refined is not None:
             self._refined.reset()
 
@@ -365,7 +372,9 @@ class Planner:
 
         With no ``initial_guess``, the first start is the previous solution of this
         planner (warm-started from its primal and dual values) when there is one, and the
-        others are loops from the bracket analysis. A warm start that has not converged
+        others are loops from the bracket analysis. When the new target continues the step
+        between the last two targets (a row of a grid), the warm start is extrapolated
+        from the last two solutions. A warm start that has not converged
         after 50 IPOPT iterations (unless ``solver_options`` sets ``max_iter``) gives way
         to a loop even when ``starts=1``. The cheapest verified gait is returned.
 
@@ -396,8 +405,8 @@ class Planner:
         elif self._last is not None and self._near(g_c):
             if self._warm_solver is None:
                 self._warm_solver = self._make_solver(warm=True)
-            last = self._last
-            attempts.append(self._run(self._warm_solver, "warm start", last.x, p, last.lam_x, last.lam_g))
+            x0, lam_x, lam_g = self._warm_point(g_c)
+            attempts.append(self._run(self._warm_solver, "warm start", x0, p, lam_x, lam_g))
             count -= 1
         if count <= 0 and not any(a.converged for a in attempts):
             count = 1  # the given or warm start failed: fall back on a loop from the brackets
@@ -408,12 +417,39 @@ class Planner:
         guess_and_solve = time.perf_counter() - t0
         return self._select(attempts, g_star, throw, guess_and_solve)
 
+    def _warm_point(self, g_c: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Initial primal-dual point of a warm start towards cycle displacement ``g_c``.
+
+        The last solution, or, when the new target continues the step from the solution
+        before it (as along a row of a sweep's grid), the secant extrapolation
+        ``x_last + t (x_last - x_prev)`` of the two: a first-order predictor along the
+        family of optimal gaits, as in numerical continuation. The multipliers are the last
+        ones. Measured on the 400-target stretching grid of ``benchmarks/sweep_throughput.py``
+        (chunks of 20): 5342 IPOPT iterations instead of 6873, no capped warm start left
+        (13 before), the same energies.
+        """
+        last, prev = self._last, self._prev
+        if prev is not None:
+            scale = self._log_scale()
+            d_old = (se2.log(self._last_g_c) - se2.log(self._prev_g_c)) * scale
+            d_new = (se2.log(g_c) - se2.log(self._last_g_c)) * scale
+            dot, old2, new2 = float(d_new @ d_old), float(d_old @ d_old), float(d_new @ d_new)
+            t = dot / old2 if old2 > 0 else 0.0
+            if 0 < t <= _SECANT_MAX_STEP and dot >= _SECANT_MIN_COS * np.sqrt(old2 * new2):
+                tr = self.transcription
+                return np.clip(last.x + t * (last.x - prev.x), tr.lbx, tr.ubx), last.lam_x, last.lam_g
+        return last.x, last.lam_x, last.lam_g
+
+    def _log_scale(self) -> np.ndarray:
+        """Weights making SE(2) log coordinates dimensionless: 1 / length for x and y."""
+        ell = self.problem.swimmer.length_scale
+        return np.array([1 / ell, 1 / ell, 1.0])
+
     def _near(self, g_c: np.ndarray) -> bool:
         """Whether the last solution is a useful warm start for cycle displacement ``g_c``."""
         if self._last is None or not self._last.converged or self._last_g_c is None:
             return False
-        ell = self.problem.swimmer.length_scale
-        scale = np.array([1 / ell, 1 / ell, 1.0])
+        scale = self._log_scale()
         a, b = se2.log(g_c) * scale, se2.log(self._last_g_c) * scale
         return bool(np.linalg.norm(a - b) <= 0.5 * max(np.linalg.norm(a), np.linalg.norm(b)))
 
@@ -469,11 +505,13 @@ class Planner:
         for a in converged:
             gait = self._gait(a, g_star, Status.OPTIMAL, attempts, solve_time)
             if gait.verification.passed:
+                self._prev, self._prev_g_c = self._last, self._last_g_c
                 self._last, self._last_g_c = a, cycle_displacement(g_star, self.problem.cycles)
                 return gait
             failed_verification = failed_verification or gait
         if failed_verification is not None and self.refine > 0:
             self._last, self._last_g_c = converged[0], cycle_displacement(g_star, self.problem.cycles)  # best warm start here
+            self._prev, self._prev_g_c = None, None
             if self._refined is None:
                 mesh = self.transcription.mesh
                 if self.mesh is None:  # first refinement: around the worst intervals

@@ -190,12 +190,16 @@ def test_initial_guess_from_a_gait_and_warm_start(planners, gaits):
     assert near.stats["start"] == "warm start" and near.iterations < g.iterations
 
 
-def test_a_warm_start_that_lost_its_branch_gives_way_to_a_loop():
-    """Across x = 0 the optimal loop changes family: capped warm starts fall back on a fresh loop."""
-    P = Planner(models.stretching(), starts=1)
+def _row_of_targets(P):
+    """Solve a row of targets across x = 0, where the optimal loop changes family."""
+    return [P.solve((x, -0.04, 0.0)) for x in np.linspace(-0.04, 0.04, 12)]
+
+
+def test_a_warm_start_that_lost_its_branch_gives_way_to_a_loop(monkeypatch):
+    """Without the secant predictor, capped warm starts across x = 0 fall back on a fresh loop."""
+    monkeypatch.setattr(gaitopt.planner, "_SECANT_MIN_COS", 2.0)  # no step is ever collinear enough
     fallbacks = 0
-    for x in np.linspace(-0.04, 0.04, 12):
-        g = P.solve((x, -0.04, 0.0))
+    for g in _row_of_targets(Planner(models.stretching(), starts=1)):
         assert g.status is Status.OPTIMAL and g.verification.passed
         labels, iters = g.stats["start_labels"], g.stats["iterations_per_start"]
         if labels[0] == "warm start":
@@ -204,6 +208,19 @@ def test_a_warm_start_that_lost_its_branch_gives_way_to_a_loop():
                 fallbacks += 1
                 assert g.stats["start"] != "warm start" and g.stats["converged"] == 1
     assert fallbacks >= 1
+
+
+def test_secant_predictor_follows_a_row_of_targets(monkeypatch):
+    """Extrapolating the last two solutions along a row: fewer iterations, the same gaits."""
+    with_secant = _row_of_targets(Planner(models.stretching(), starts=1))
+    monkeypatch.setattr(gaitopt.planner, "_SECANT_MIN_COS", 2.0)
+    without = _row_of_targets(Planner(models.stretching(), starts=1))
+    assert all(g.status is Status.OPTIMAL and g.verification.passed for g in with_secant)
+    assert all(g.stats["start_labels"] == ["warm start"] for g in with_secant[1:])  # no fallback needed
+    total = [sum(sum(g.stats["iterations_per_start"]) for g in run) for run in (with_secant, without)]
+    assert total[0] < 0.9 * total[1]  # measured: 186 against 255
+    for a, b in zip(with_secant, without):
+        assert a.energy == pytest.approx(b.energy, rel=1e-6)
 
 
 @pytest.mark.skipif(not gaitopt.compiled.available(), reason="needs a C compiler")
