@@ -178,11 +178,17 @@ class Transcription:
         bounded = np.flatnonzero(np.isfinite(pb.max_rate))
         if bounded.size:
             rate_b = ca.reshape(rate, n, d * N)[bounded.tolist(), :]  # ds/dtau = T u
-            cap = ca.repmat(ca.DM(pb.max_rate[bounded]), 1, d * N) * T
-            ineqs += [ca.vec(rate_b - cap), ca.vec(rate_b + cap)]
-            m = rate_b.numel()
-            lbg += [np.full(m, -np.inf), np.zeros(m)]
-            ubg += [np.zeros(m), np.full(m, np.inf)]
+            if pb.free_duration:  # |ds/dtau| <= max_rate T: two rows, each linear in (s, T)
+                cap = ca.repmat(ca.DM(pb.max_rate[bounded]), 1, d * N) * T
+                ineqs += [ca.vec(rate_b - cap), ca.vec(rate_b + cap)]
+                m = rate_b.numel()
+                lbg += [np.full(m, -np.inf), np.zeros(m)]
+                ubg += [np.zeros(m), np.full(m, np.inf)]
+            else:  # T is fixed: one two-sided row each (half the slacks in IPOPT's KKT system)
+                cap = np.tile(pb.max_rate[bounded] * pb.nominal_duration, d * N)
+                ineqs += [ca.vec(rate_b)]
+                lbg += [-cap]
+                ubg += [cap]
         costs = (ca.sum2(energy), ca.sum2(effort), ca.sum2(null_effort))
         return eqs, ineqs, lbg, ubg, costs, T
 
