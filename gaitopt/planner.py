@@ -318,16 +318,16 @@ class Planner:
     def _make_solver(self, warm: bool) -> ca.Function:
         # precedence: the user's options, then the warm-start options, then gaitopt's defaults
         opts = {**_IPOPT_DEFAULTS, **(_WARM if warm else {}), **self._options}
-        # every derivative is supplied (none is taken through a compiled function); the
-        # multipliers of the parameters are not needed
-        nlp_opts: dict[str, Any] = {"ipopt": opts, "print_time": False, "error_on_fail": False, "calc_lam_p": False}
+        # every derivative is supplied (none is taken through a compiled function, hence
+        # no_nlp_grad); the multipliers of the parameters are not needed
+        nlp_opts: dict[str, Any] = {"ipopt": opts, "print_time": False, "error_on_fail": False, "calc_lam_p": False, "no_nlp_grad": True}
         nlp_opts["jac_g"] = self._jacobian
         if self._hessian is not None:
             nlp_opts["hess_lag"] = self._hessian
             nlp_opts["grad_f"] = self._gradient
         if self._progress is not None:
             nlp_opts["iteration_callback"] = self._progress
-        return ca.nlpsol("gait", "ipopt", self.transcription.nlp, nlp_opts)
+        return ca.nlpsol("gait", "ipopt", self.transcription.solver_nlp, nlp_opts)
 
     def _run(self, solver: ca.Function, label: str, x0: np.ndarray, p: np.ndarray, lam_x: Any = 0, lam_g: Any = 0) -> _Attempt:
         tr = self.transcription

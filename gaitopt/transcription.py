@@ -205,9 +205,10 @@ class Transcription:
         pb, L = self.problem, self.layout
         w = ca.MX.sym("w", L.n_x)
         p = ca.MX.sym("p", L.n_p)
-        # The NLP handed to nlpsol is the SX graph, which CasADi can differentiate and expand
-        # (the constant Jacobian of the linear constraints comes from it). IPOPT's own calls
-        # go to nlp_f, nlp_g and the derivative functions, compiled when asked for.
+        # ``nlp`` is the graph of the SX interval function, which CasADi can differentiate
+        # and expand (the constant Jacobian of the linear constraints comes from it).
+        # ``solver_nlp``, what nlpsol gets, is the same NLP evaluated through the compiled
+        # functions when asked for; its derivatives are supplied separately (the planner).
         eqs, ineqs, lbg, ubg, costs, T = self._equations(self.interval_function, w, p)
         self.nlp = {"x": w, "p": p, "f": self._objective(costs, T), "g": ca.vertcat(*eqs, *ineqs)}
         self._linear_constraints = ca.Function("linear_constraints", [w, p], [ca.vertcat(*eqs[1:], *ineqs)])
@@ -215,6 +216,9 @@ class Transcription:
             eqs, ineqs, _, _, costs, T = self._equations(self._local(self.interval_function), w, p)
         self.nlp_g = ca.Function("constraints", [w, p], [ca.vertcat(*eqs, *ineqs)])
         self.nlp_f = ca.Function("objective", [w, p], [self._objective(costs, T)])
+        self.solver_nlp: dict[str, ca.MX] | ca.Function = self.nlp
+        if self.compiled:
+            self.solver_nlp = ca.Function("nlp", [w, p], [self.nlp_f(w, p), self.nlp_g(w, p)], ["x", "p"], ["f", "g"])
         self.lbg = np.concatenate(lbg)
         self.ubg = np.concatenate(ubg)
         self.n_equalities = sum(e.numel() for e in eqs)

@@ -242,6 +242,40 @@ def test_compiled_planner_gives_the_same_gaits(tmp_path, monkeypatch):
     assert again.solve((0.05, 0.0, 0.0)).energy == first.energy
 
 
+@pytest.mark.skipif(not gaitopt.compiled.available(), reason="needs a C compiler")
+def test_concurrent_compiles_of_one_function_build_it_once(tmp_path, monkeypatch):
+    """Workers sharing a cache wait for the one compiling a library instead of compiling it too."""
+    import threading
+    import time
+
+    import casadi as ca
+
+    monkeypatch.setenv("GAITOPT_CACHE", str(tmp_path))
+    builds, build = [], gaitopt.compiled._build
+
+    def slow_build(*args):
+        builds.append(args[1])
+        time.sleep(0.5)  # the other thread asks for the library meanwhile
+        build(*args)
+
+    monkeypatch.setattr(gaitopt.compiled, "_build", slow_build)
+    x = ca.SX.sym("x", 2)
+    f = ca.Function("twice", [x], [2 * x])
+    results = [None, None]
+
+    def work(i):
+        results[i] = gaitopt.compiled.compile_function(f)
+
+    threads = [threading.Thread(target=work, args=(i,)) for i in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert builds == ["twice"]
+    for g in results:
+        np.testing.assert_array_equal(np.asarray(g([1.0, -3.0])).ravel(), [2.0, -6.0])
+
+
 def test_compile_without_a_compiler_is_a_clear_error(monkeypatch):
     monkeypatch.setenv("PATH", "/nonexistent")
     monkeypatch.delenv("CC", raising=False)
