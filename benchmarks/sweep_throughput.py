@@ -5,6 +5,8 @@ single start, N = 40:
   * plans per second serially and with 2 worker processes (parallel efficiency), with the
     sweep default compile = "auto" (compiled C, built from an empty cache inside the timing);
   * serially with compile = false, to separate compiling from the warm starts;
+  * serially, compiled, without the secant predictor of the warm starts (the extrapolation
+    from the last two solutions along a row of the grid), to show what it contributes;
   * against calling gaitopt.plan afresh for every target (measured on 40 of the targets),
     which rebuilds the NLP and cold-starts each time, with plan()'s defaults (not compiled).
     Target: reuse >= 5x faster.
@@ -22,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 import gaitopt
+import gaitopt.planner
 from gaitopt.sweeps import load_sweep, sweep
 
 SPEC = """
@@ -50,6 +53,11 @@ def main() -> None:
         t = time.perf_counter()
         res = sweep(specs[label], out=d / f"{label}{workers}.jsonl", workers=workers, progress=False)
         runs[label, workers] = (time.perf_counter() - t, res)
+    cos, gaitopt.planner._SECANT_MIN_COS = gaitopt.planner._SECANT_MIN_COS, 2.0  # no step is collinear enough: predictor off
+    t = time.perf_counter()
+    res = sweep(specs["compiled"], out=d / "no_secant.jsonl", workers=1, progress=False)  # libraries cached by now
+    runs["no secant", 1] = (time.perf_counter() - t, res)
+    gaitopt.planner._SECANT_MIN_COS = cos
     xs = np.linspace(-0.04, 0.04, 20)
     sample = [(x, y) for x in xs[::2] for y in xs[::5]]  # 40 targets spread over the grid
     t = time.perf_counter()
@@ -61,11 +69,19 @@ def main() -> None:
     n = specs["compiled"].n_tasks
     rate = {k: n / v[0] for k, v in runs.items()}
     print(f"{n} targets, stretching, N = 40, single start; compiler: {gaitopt.compiled.compiler()}\n")
-    print(f"{'mode':<46s} {'plans/s':>8s} {'failed':>7s}")
-    print(f"{'sweep, serial, compiled (planner reused)':<46s} {rate['compiled', 1]:8.2f} {runs['compiled', 1][1].failed:7d}")
-    print(f"{'sweep, 2 worker processes, compiled':<46s} {rate['compiled', 2]:8.2f} {runs['compiled', 2][1].failed:7d}")
-    print(f"{'sweep, serial, compile = false':<46s} {rate['plain', 1]:8.2f} {runs['plain', 1][1].failed:7d}")
-    print(f"{'plan() afresh per target (40 of them)':<46s} {1 / fresh:8.2f} {len(sample) - fresh_ok:7d}")
+    print(f"{'mode':<54s} {'plans/s':>8s} {'failed':>7s} {'IPOPT iterations':>16s} {'> 1 solve':>9s}")
+    for label, key in (
+        ("sweep, serial, compiled (planner reused)", ("compiled", 1)),
+        ("sweep, 2 worker processes, compiled", ("compiled", 2)),
+        ("sweep, serial, compile = false", ("plain", 1)),
+        ("sweep, serial, compiled, without the secant predictor", ("no secant", 1)),
+    ):
+        rows = runs[key][1].rows
+        iterations = sum(r["total_iterations"] for r in rows)
+        fell_back = sum(r["starts"] > 1 for r in rows)  # a capped warm start, or a refined mesh
+        print(f"{label:<54s} {rate[key]:8.2f} {runs[key][1].failed:7d} {iterations:16d} {fell_back:9d}")
+    print(f"{'plan() afresh per target (40 of them)':<54s} {1 / fresh:8.2f} {len(sample) - fresh_ok:7d}")
+    print("(> 1 solve: tasks whose warm start was capped at 50 iterations and gave way to a fresh loop, or that were refined)")
     print(f"\nreuse speed-up over plan() afresh (serial): {rate['compiled', 1] * fresh:.1f}x compiled, "
           f"{rate['plain', 1] * fresh:.1f}x with compile = false   (target >= 5x)")
     print(f"parallel speed-up with 2 workers: {rate['compiled', 2] / rate['compiled', 1]:.2f}x, "
@@ -73,6 +89,9 @@ def main() -> None:
     energies = {k: {r["id"]: r["energy"] for r in v[1].rows} for k, v in runs.items()}
     same = all(energies["compiled", 1][i] == energies["plain", 1][i] for i in energies["plain", 1])
     print(f"compiled and plain sweeps give identical energies: {same}")
+    ids = energies["no secant", 1]
+    diff = max(abs(energies["compiled", 1][i] / ids[i] - 1) for i in ids)
+    print(f"largest relative energy difference with and without the secant predictor: {diff:.1e}")
 
 
 if __name__ == "__main__":

@@ -424,9 +424,7 @@ class Planner:
         before it (as along a row of a sweep's grid), the secant extrapolation
         ``x_last + t (x_last - x_prev)`` of the two: a first-order predictor along the
         family of optimal gaits, as in numerical continuation. The multipliers are the last
-        ones. Measured on the 400-target stretching grid of ``benchmarks/sweep_throughput.py``
-        (chunks of 20): 5342 IPOPT iterations instead of 6873, no capped warm start left
-        (13 before), the same energies.
+        ones. ``benchmarks/sweep_throughput.py`` measures what it saves on a sweep grid.
         """
         last, prev = self._last, self._prev
         if prev is not None:

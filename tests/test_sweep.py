@@ -57,6 +57,7 @@ def test_serial_sweep(serial):
     assert {r["worker"] for r in serial.rows} == {os.getpid()}  # workers=1 runs in this process
     rows = read_results(serial.path)
     assert all(r["status"] == "optimal" and r["pose_error"] < 1e-6 for r in rows)
+    assert all(r["starts"] >= 1 and r["total_iterations"] >= r["iterations"] > 0 for r in rows)
     assert {r["drag_ratio"] for r in rows} == {1.5, 2.0}
     assert {(r["x"], r["y"]) for r in rows} == {(x, y) for x in (0.01, 0.02) for y in (-0.005, 0.0, 0.005)}
 
