@@ -118,6 +118,21 @@ class _Attempt:
         return self.status in _CONVERGED
 
 
+def objective_decade(objective: float) -> int:
+    """The power of ten ``k >= 0`` that brings a small objective to order one: ``10^k |f|`` in [0.3, 3).
+
+    Warm starts scale their objective by ``10^k`` (IPOPT's ``obj_scaling_factor``; the
+    optimum is unchanged). IPOPT's gradient-based scaling only ever scales an objective
+    down; a small one (the growing model's energies are ~0.03) then weighs little against
+    the barrier terms, and a warm start moves along the central path slowly: growing
+    re-solves took a median of 25 IPOPT iterations unscaled (``benchmarks/plan_speed.py``).
+    """
+    f = abs(float(objective))
+    if not np.isfinite(f) or f == 0.0:
+        return 0
+    return max(0, int(np.round(-np.log10(f))))
+
+
 def _validate_mesh(mesh: Sequence[float]) -> np.ndarray:
     try:
         m = np.asarray(mesh, dtype=float).ravel()
@@ -296,7 +311,7 @@ class Planner:
             report_fn = print_progress if progress is True else progress
             self._progress = _Progress(tr.layout.n_x, tr.lbg.size, tr.layout.n_p, tr.lbg, tr.ubg, report_fn)
         self._solver = self._make_solver(warm=False)
-        self._warm_solver: ca.Function | None = None
+        self._warm_solvers: dict[int, ca.Function] = {}  # by the decade of the objective's scaling
         self._last: _Attempt | None = None
         self._last_g_c: np.ndarray | None = None
         self._prev: _Attempt | None = None  # the verified solution before the last one
@@ -315,9 +330,10 @@ class Planner:
             self._refined.reset()
 
     # ------------------------------------------------------------------ solvers
-    def _make_solver(self, warm: bool) -> ca.Function:
+    def _make_solver(self, warm: bool, objective_scaling: float = 1.0) -> ca.Function:
         # precedence: the user's options, then the warm-start options, then gaitopt's defaults
-        opts = {**_IPOPT_DEFAULTS, **(_WARM if warm else {}), **self._options}
+        warm_opts = {**_WARM, "obj_scaling_factor": objective_scaling} if warm else {}
+        opts = {**_IPOPT_DEFAULTS, **warm_opts, **self._options}
         # every derivative is supplied (none is taken through a compiled function, hence
         # no_nlp_grad); the multipliers of the parameters are not needed
         nlp_opts: dict[str, Any] = {"ipopt": opts, "print_time": False, "error_on_fail": False, "calc_lam_p": False, "no_nlp_grad": True}
@@ -403,10 +419,11 @@ class Planner:
             attempts.append(self._run(self._solver, "given gait", self._guess_from_gait(initial_guess), p))
             count -= 1
         elif self._last is not None and self._near(g_c):
-            if self._warm_solver is None:
-                self._warm_solver = self._make_solver(warm=True)
+            decade = objective_decade(self._last.objective)
+            if decade not in self._warm_solvers:
+                self._warm_solvers[decade] = self._make_solver(warm=True, objective_scaling=10.0**decade)
             x0, lam_x, lam_g = self._warm_point(g_c)
-            attempts.append(self._run(self._warm_solver, "warm start", x0, p, lam_x, lam_g))
+            attempts.append(self._run(self._warm_solvers[decade], "warm start", x0, p, lam_x, lam_g))
             count -= 1
         if count <= 0 and not any(a.converged for a in attempts):
             count = 1  # the given or warm start failed: fall back on a loop from the brackets

@@ -210,6 +210,30 @@ def test_a_warm_start_that_lost_its_branch_gives_way_to_a_loop(monkeypatch):
     assert fallbacks >= 1
 
 
+def test_objective_decade_brings_small_objectives_to_order_one():
+    from gaitopt.planner import objective_decade
+
+    assert [objective_decade(f) for f in (0.036, 0.3, 1.77, 10.5, 4e-4, -0.036, 0.0, float("nan"))] == [1, 1, 0, 0, 3, 1, 0, 0]
+    for f in np.geomspace(1e-6, 0.3, 25):
+        assert 0.3 <= 10 ** objective_decade(f) * f < 3.2
+
+
+def test_scaled_warm_starts_find_the_cold_optimum():
+    """Growing energies are ~0.03: warm starts scale the objective; the optimum must not move."""
+    sw = models.growing()
+    target = np.array([0.1, 0.0, 0.0])
+    P = Planner(sw, starts=1)
+    first = P.solve(target)
+    assert first.stats["start"] != "warm start"
+    warm = P.solve(target * 1.05)
+    assert warm.stats["start"] == "warm start" and 1 in P._warm_solvers
+    cold = plan(sw, target * 1.05, starts=1, initial_guess=warm)  # a cold solve from the same gait
+    assert warm.verification.passed and cold.verification.passed
+    objective = [g.stats["start_objectives"][0] for g in (warm, cold)]  # energy plus the small effort term
+    assert objective[0] <= objective[1] * (1 + 1e-9)
+    assert warm.energy == pytest.approx(cold.energy, rel=1e-6)  # the split between the two is flat to ~1e-7
+
+
 def test_secant_predictor_follows_a_row_of_targets(monkeypatch):
     """Extrapolating the last two solutions along a row: fewer iterations, the same gaits."""
     with_secant = _row_of_targets(Planner(models.stretching(), starts=1))
