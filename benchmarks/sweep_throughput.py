@@ -90,8 +90,12 @@ def main() -> None:
     same = all(energies["compiled", 1][i] == energies["plain", 1][i] for i in energies["plain", 1])
     print(f"compiled and plain sweeps give identical energies: {same}")
     ids = energies["no secant", 1]
-    diff = max(abs(energies["compiled", 1][i] / ids[i] - 1) for i in ids)
-    print(f"largest relative energy difference with and without the secant predictor: {diff:.1e}")
+    rel = [energies["compiled", 1][i] / ids[i] - 1 for i in ids]
+    differ = [r for r in rel if abs(r) > 1e-6]  # single starts: local minima differ here and there
+    print(f"energies with and without the secant predictor: {len(rel) - len(differ)} tasks agree to 1e-6 "
+          f"(largest difference {max((abs(r) for r in rel if abs(r) <= 1e-6), default=0):.1e}); in {len(differ)} they differ, "
+          f"and the predictor's energy is lower in {sum(r < 0 for r in differ)} of them"
+          + (f" (by {-min(differ):.0%} at most)" if differ else ""))
 
 
 if __name__ == "__main__":
