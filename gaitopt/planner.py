@@ -390,7 +390,8 @@ class Planner:
         planner (warm-started from its primal and dual values) when there is one, and the
         others are loops from the bracket analysis. When the new target continues the step
         between the last two targets (a row of a grid), the warm start is extrapolated
-        from the last two solutions. A warm start that has not converged
+        from the last two solutions; a small objective is scaled to order one for it
+        (:func:`objective_decade`). A warm start that has not converged
         after 50 IPOPT iterations (unless ``solver_options`` sets ``max_iter``) gives way
         to a loop even when ``starts=1``. The cheapest verified gait is returned.
 
