@@ -474,20 +474,22 @@ class Transcription:
             parts.append([pb.duration])
         return np.concatenate(parts)
 
-    def pack(self, shapes: np.ndarray, poses: np.ndarray, duration: float, start: np.ndarray) -> np.ndarray:
+    def pack(self, shapes: np.ndarray, poses: np.ndarray | None, duration: float, start: np.ndarray) -> np.ndarray:
         """NLP vector from node arrays ``shapes`` (N, d+1, n) and ``poses`` (N, d+1, 3).
 
-        The body velocities at the collocation points are filled in from the connection.
+        The body velocities at the collocation points are filled in from the connection;
+        ``poses=None`` fills in the poses that solve this mesh's pose collocation equations
+        (:meth:`_collocated_poses`).
         """
-        L, b = self.layout, self.basis
+        L = self.layout
         shapes = np.asarray(shapes, float).reshape(L.intervals, L.degree + 1, L.n)
+        xi = self._body_velocities(shapes)
+        if poses is None:
+            poses = self._collocated_poses(xi)
         w = np.zeros(L.n_x)
         w[L.shape_slice] = shapes.reshape(L.n_nodes, L.n).ravel()
         w[L.pose_slice] = np.asarray(poses).reshape(L.n_nodes, 3).ravel()
-        v = np.einsum("rj,krn->kjn", b.C, shapes) / self.widths[:, None, None]  # ds/dtau at collocation points
-        s_col = shapes[:, 1:, :].reshape(-1, L.n)
-        A = self.problem.swimmer.connections(s_col)  # (N d, 3, n)
-        w[L.velocity_slice] = np.einsum("ckn,cn->ck", A, v.reshape(-1, L.n)).ravel()
+        w[L.velocity_slice] = xi.ravel()
         if L.duration_index is not None:
             w[L.duration_index] = duration
         if L.start_slice is not None:
@@ -496,6 +498,37 @@ class Transcription:
             energy, _, null = (float(c) for c in self.costs(w, self.parameters(np.zeros(3))))
             w[L.energy_index] = max(energy + self.problem.regularization_weight * null, 1e-12)
         return w
+
+    def _body_velocities(self, shapes: np.ndarray) -> np.ndarray:
+        """Body velocities per unit tau, ``xi = A(s) ds/dtau``, at the collocation points: (N, d, 3)."""
+        L = self.layout
+        v = np.einsum("rj,krn->kjn", self.basis.C, shapes) / self.widths[:, None, None]  # ds/dtau at collocation points
+        A = self.problem.swimmer.connections(shapes[:, 1:, :].reshape(-1, L.n))  # (N d, 3, n)
+        return np.einsum("ckn,cn->ck", A, v.reshape(-1, L.n)).reshape(L.intervals, L.degree, 3)
+
+    def _collocated_poses(self, xi: np.ndarray) -> np.ndarray:
+        """Node poses (N, d+1, 3) from the identity that satisfy the pose rows exactly, for body velocities ``xi``.
+
+        The rows ``G C_j = h R(theta_j) xi_j`` of one interval are linear in ``theta`` alone
+        (``theta' = omega``), then linear in ``(x, y)`` once ``theta`` is known: two small solves
+        per interval, each starting where the previous interval's polynomial ends. A gait
+        sampled on a refined mesh keeps its shapes exactly (each new interval lies in an old
+        one) but its interpolated poses leave residuals of the old, coarse mesh; these poses
+        leave none, so the re-solve starts nearly feasible.
+        """
+        L, b = self.layout, self.basis
+        C0, C1 = b.C[0, :], b.C[1:, :].T  # row j: the weights of node 0 and of nodes 1..d in G C_j
+        poses = np.zeros((L.intervals, L.degree + 1, 3))
+        start = np.zeros(3)
+        for k, h in enumerate(self.widths):
+            poses[k, 0] = start
+            theta = np.linalg.solve(C1, h * xi[k, :, 2] - C0 * start[2])
+            c, s = np.cos(theta), np.sin(theta)
+            rates = np.stack([c * xi[k, :, 0] - s * xi[k, :, 1], s * xi[k, :, 0] + c * xi[k, :, 1]], axis=1)
+            poses[k, 1:, :2] = np.linalg.solve(C1, h * rates - np.outer(C0, start[:2]))
+            poses[k, 1:, 2] = theta
+            start = b.D @ poses[k]
+        return poses
 
     def unpack(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray, float, np.ndarray]:
         """Node arrays, duration and start shape of an NLP vector."""

@@ -121,7 +121,8 @@ class StartReport:
     Attributes
     ----------
     label
-        Where it started: ``"warm start"``, ``"given gait"`` or a loop's label.
+        Where it started: ``"warm start"``, ``"given gait"``, ``"refined mesh"`` (a re-solve from the gait
+        that failed verification on a coarser mesh) or a loop's label.
     intervals
         Number of mesh intervals it was solved on.
     ipopt_status

@@ -59,6 +59,14 @@ _WARM: dict[str, Any] = {
     "warm_start_slack_bound_frac": 1e-3,
     "warm_start_mult_bound_push": 1e-3,
 }
+# Re-solve on a refined mesh, from the gait that failed verification, resampled: nearly
+# feasible and nearly optimal, riding the same bounds. The adaptive barrier restarts at
+# mu = 0.1 and leaves it. Measured on the most efficient forward gaits (transverse pinned),
+# from N = 40: sliding, adaptive 300 iterations to a violation of 0.58 from a start violating
+# 2.7e-5, monotone from mu = 1e-4 / 1e-6: 70 / 45 iterations; stretching, two refinements,
+# 1e-4: a spurious optimum that no longer converges, 1e-6: verified on 177 intervals.
+# Multipliers do not carry over to the new mesh, so this is not _WARM.
+_REFINE: dict[str, Any] = {"mu_strategy": "monotone", "mu_init": 1e-6}
 # Secant predictor of a warm start: used when the new target continues the last step (the
 # cosine of the two steps at least _SECANT_MIN_COS, at most _SECANT_MAX_STEP times as long).
 _SECANT_MIN_COS = 0.9
@@ -227,8 +235,9 @@ class _Stage:
         if options.progress:
             report_fn = print_progress if options.progress is True else options.progress
             self._progress = _Progress(tr.layout.n_x, tr.lbg.size, tr.layout.n_p, tr.lbg, tr.ubg, report_fn)
-        self.solver = self._make_solver(warm=False)
+        self.solver = self._make_solver({})
         self.warm_solvers: dict[int, ca.Function] = {}  # by the decade of the objective's scaling
+        self._refine_solver: ca.Function | None = None
         self.forget()
         self.build_time = time.perf_counter() - t0
 
@@ -244,10 +253,9 @@ class _Stage:
         self.prev, self.prev_g_c = self.last, self.last_g_c
         self.last, self.last_g_c = attempt, g_c
 
-    def _make_solver(self, warm: bool, objective_scaling: float = 1.0) -> ca.Function:
-        # precedence: the user's options, then the warm-start options, then gaitopt's defaults
-        warm_opts = {**_WARM, "obj_scaling_factor": objective_scaling} if warm else {}
-        opts = {**_IPOPT_DEFAULTS, **warm_opts, **self.options.ipopt}
+    def _make_solver(self, start_options: Mapping[str, Any]) -> ca.Function:
+        # precedence: the user's options, then the kind of start's (_WARM, _REFINE), then gaitopt's defaults
+        opts = {**_IPOPT_DEFAULTS, **start_options, **self.options.ipopt}
         # every derivative is supplied (none is taken through a compiled function, hence
         # no_nlp_grad); the multipliers of the parameters are not needed
         nlp_opts: dict[str, Any] = {"ipopt": opts, "print_time": False, "error_on_fail": False, "calc_lam_p": False, "no_nlp_grad": True}
@@ -262,8 +270,15 @@ class _Stage:
     def warm_solver(self, decade: int) -> ca.Function:
         """The warm-start solver whose objective is scaled by ``10**decade``."""
         if decade not in self.warm_solvers:
-            self.warm_solvers[decade] = self._make_solver(warm=True, objective_scaling=10.0**decade)
+            self.warm_solvers[decade] = self._make_solver({**_WARM, "obj_scaling_factor": 10.0**decade})
         return self.warm_solvers[decade]
+
+    @property
+    def refine_solver(self) -> ca.Function:
+        """The solver of a re-solve from a failed gait resampled on this (refined) mesh (see _REFINE)."""
+        if self._refine_solver is None:
+            self._refine_solver = self._make_solver(_REFINE)
+        return self._refine_solver
 
     def run(self, solver: ca.Function, label: str, x0: np.ndarray, p: np.ndarray, lam_x: Any = 0, lam_g: Any = 0) -> _Attempt:
         """One IPOPT run from ``x0`` (with multipliers for a warm start)."""
@@ -298,15 +313,24 @@ class _Stage:
         shapes, poses = guesses.loop_nodes(self.problem, s0, loop, tr.node_times())
         return tr.pack(shapes, poses, self.problem.nominal_duration, s0)
 
-    def guess_from_gait(self, gait: Gait) -> np.ndarray:
-        """NLP vector of a gait sampled at this mesh's nodes."""
+    def guess_from_gait(self, gait: Gait, solve_poses: bool = False) -> np.ndarray:
+        """NLP vector of a gait sampled at this mesh's nodes.
+
+        ``solve_poses`` replaces the gait's interpolated poses by the ones that solve this
+        mesh's pose rows (:meth:`Transcription.pack`): for a re-solve on a refined mesh, where
+        the interpolated poses leave the coarse mesh's residuals (measured up to 0.5, against
+        2.7e-5, on sliding's most efficient forward gait). A gait from another, coarser
+        problem (the screen's N = 12) keeps its poses, which reach the target: solved poses
+        there cost more iterations (measured: 401 against 366 over compare_models' sliding
+        targets, 517 against 352 over Purcell's).
+        """
         tr, pb = self.transcription, self.problem
         tau = tr.node_times()
         shapes, _, poses = gait.sample(tau.ravel() * gait.duration)
         n = pb.swimmer.n_shape
         shapes = np.clip(shapes, pb.lower, pb.upper)
         T = float(np.clip(gait.duration, *pb.duration)) if pb.free_duration else pb.nominal_duration
-        return tr.pack(shapes.reshape(*tau.shape, n), poses.reshape(*tau.shape, 3), T, gait.start_shape)
+        return tr.pack(shapes.reshape(*tau.shape, n), None if solve_poses else poses.reshape(*tau.shape, 3), T, gait.start_shape)
 
     def candidate(self, a: _Attempt, g_star: np.ndarray | None) -> _Candidate:
         """Run ``a`` unpacked and verified; its status says whether it converged and passed.
@@ -428,11 +452,14 @@ class Planner:
           controllable at the start shape.
         * ``verify_tolerance``: largest accepted verified pose error, loop closure and collocation disagreement.
         * ``refine``: how many times a converged gait that fails verification is re-solved on a
-          refined mesh, warm-started from it (0 disables). The first time in a solve, the intervals whose own
+          refined mesh, started from it (0 disables). Each time, the intervals of the failed gait whose own
           integration error (:func:`gaitopt.verification.interval_defects`) is largest are halved
-          (repeatedly) until the predicted error is a quarter of the tolerance; if that mesh fails
-          too, every interval is halved. Gaits that ride a bound have kinks inside a few intervals
-          and need it there.
+          (repeatedly) until the predicted error is a quarter of the tolerance, at most doubling
+          the intervals. Gaits that ride a bound have kinks inside a few intervals and need it
+          there; the re-optimised gait moves its kinks, so a second refinement looks at its own
+          defects again (halving every interval instead was measured to fail where this passes:
+          stretching's most efficient forward gait failed with a pose error of 5.4e-6 on 180
+          intervals, and verifies on 177 this way).
         * ``compile``: evaluate the per-interval functions as compiled C (``gaitopt._compiled``):
           IPOPT iterations about twice as fast, for seconds of compiling once per model and
           discretisation (cached on disk). Needs a C compiler and a fixed duration.
@@ -544,7 +571,7 @@ class Planner:
         screened: tuple[Any, ...] | None = None  # what the global search found (see _search.screen)
         refinements = 0  # of this solve (the stage may be a refined mesh of an earlier one)
         while True:
-            attempts, screen = self._attempts(stage, g_c, g_star, count, initial_guess)
+            attempts, screen = self._attempts(stage, g_c, g_star, count, initial_guess, refining=refinements > 0)
             screened = screened or screen
             runs += [stage.report(a) for a in attempts]
             chosen = self._select(stage, attempts, g_star)
@@ -553,7 +580,7 @@ class Planner:
             # the mesh proved too coarse: solve again on a refined one, from this candidate
             stage.remember(chosen.attempt, g_c)  # the best warm start on this mesh
             initial_guess, count = stage.gait(chosen, None), 1
-            stage = self._refine(stage, initial_guess, local=refinements == 0)
+            stage = self._refine(stage, initial_guess)
             refinements += 1
             build_time += stage.build_time
         if chosen.status is Status.OPTIMAL:
@@ -572,16 +599,22 @@ class Planner:
         return gait
 
     def _attempts(
-        self, stage: _Stage, g_c: np.ndarray, g_star: np.ndarray, count: int, initial_guess: Gait | None
+        self, stage: _Stage, g_c: np.ndarray, g_star: np.ndarray, count: int, initial_guess: Gait | None, refining: bool = False
     ) -> tuple[list[_Attempt], tuple[Any, ...] | None]:
-        """IPOPT runs on ``stage``: a given gait or a warm start, then the global search (or bracket
-        loops); with what the coarse screen found, when it ran."""
+        """IPOPT runs on ``stage``: a given gait (``refining``: the failed gait of a coarser mesh) or
+        a warm start, then the global search (or bracket loops); with what the coarse screen found, when it ran."""
         pb, tr = self.problem, stage.transcription
         p = tr.parameters(g_c)
         attempts: list[_Attempt] = []
         screen = None
         if initial_guess is not None:
-            attempts.append(stage.run(stage.solver, "given gait", stage.guess_from_gait(initial_guess), p))
+            if refining:
+                x0 = stage.guess_from_gait(initial_guess, solve_poses=True)
+                attempts.append(stage.run(stage.refine_solver, "refined mesh", x0, p))
+                if not attempts[-1].converged:  # then IPOPT's default barrier from the same point
+                    attempts.append(stage.run(stage.solver, "refined mesh, default barrier", x0, p))
+            else:
+                attempts.append(stage.run(stage.solver, "given gait", stage.guess_from_gait(initial_guess), p))
             count -= 1
         elif self._near(stage, g_c):
             x0, lam_x, lam_g = self._warm_point(stage, g_c)
@@ -660,14 +693,9 @@ class Planner:
             return first_failed
         return stage.candidate(min(attempts, key=lambda a: a.violation), g_star)
 
-    def _refine(self, stage: _Stage, failed: Gait, local: bool) -> _Stage:
-        """The stage on a mesh refined for ``failed``: around its worst intervals (``local``, the
-        first refinement of a solve), else everywhere. Built once per mesh."""
-        mesh = stage.transcription.mesh
-        if local:
-            fine = refined_mesh(mesh, interval_defects(failed), self.options.verify_tolerance)
-        else:
-            fine = np.sort(np.concatenate([mesh, (mesh[:-1] + mesh[1:]) / 2]))
+    def _refine(self, stage: _Stage, failed: Gait) -> _Stage:
+        """The stage on a mesh refined around the worst intervals of ``failed`` (:func:`refined_mesh`). Built once per mesh."""
+        fine = refined_mesh(stage.transcription.mesh, interval_defects(failed), self.options.verify_tolerance)
         key = fine.tobytes()
         if key not in self._refined:
             if len(self._refined) >= _MAX_CACHED_STAGES:

@@ -102,6 +102,20 @@ def test_efficiency_optimum_beats_every_energy_optimal_gait(purcell_efficiency):
         assert gait.efficiency(FORWARD) <= eta * (1 + 1e-6), distance
 
 
+@pytest.mark.parametrize("name", ["sliding", pytest.param("stretching", marks=pytest.mark.slow)])
+def test_most_efficient_gait_with_pinned_transverse_verifies_on_the_default_mesh(name):
+    """These optima ride the shape bounds and fail verification on the default 40 intervals;
+    refining around the failed gait's own defects (each time) and re-solving from it verifies."""
+    best = plan(models.create(name), None, objective="efficiency", direction=FORWARD, transverse="zero")
+    assert best.status is Status.OPTIMAL and best.verification.passed
+    assert best.intervals > 40 and best.solver.runs[best.solver.chosen].label.startswith("refined mesh")
+    d = best.cycle_displacement[0]
+    np.testing.assert_allclose(best.cycle_displacement[1:], 0.0, atol=1e-8)
+    # an energy-optimal gait halfway there is a feasible gait of the efficiency problem
+    half = plan(models.create(name), (0.5 * d, 0.0, 0.0))
+    assert half.efficiency(FORWARD) <= best.efficiency() * (1 + 1e-6)
+
+
 @pytest.mark.slow
 def test_efficiency_does_not_depend_on_the_duration(purcell_efficiency):
     slow = plan(models.purcell(), None, objective="efficiency", direction=FORWARD, transverse="zero", duration=2.0)

@@ -48,3 +48,28 @@ def assert_derivatives_match(tr, x, p, lam_g):
     np.testing.assert_allclose(np.asarray(ca.densify(jac)), jac_ref, atol=_scale(jac_ref))
     hess = tr.hessian_function()(x, p, 1.0, lam_g)
     np.testing.assert_allclose(np.asarray(ca.densify(hess)), hess_ref, atol=_scale(hess_ref))
+
+
+def test_solved_poses_satisfy_the_pose_rows_of_a_refined_mesh(gaits):
+    """A gait resampled on a refined mesh keeps its shapes exactly; ``pack(shapes, None, ...)``
+    solves the pose rows there, where the coarse gait's interpolated poses leave residuals."""
+    gait = gaits("stretching")
+    coarse = np.asarray(gait.mesh)
+    fine = np.sort(np.concatenate([coarse, [0.5 * (coarse[3] + coarse[4]), 0.3 * coarse[9] + 0.7 * coarse[10]]]))
+    tr = Transcription(make_problem(gait.swimmer), fine.size - 1, gait.degree, gait.scheme, mesh=fine)
+    tau = tr.node_times()
+    shapes, _, poses = gait.sample(tau.ravel() * gait.duration)
+    shapes = shapes.reshape(*tau.shape, -1)
+    p = tr.parameters(gait.cycle_displacement)
+    equalities = np.flatnonzero(tr.lbg == tr.ubg)
+    target_rows, other_rows = equalities[-3:], equalities[:-3]
+
+    def rows(x):
+        return np.asarray(tr.jacobian_function()(x, p)[0]).ravel()
+
+    interpolated = rows(tr.pack(shapes, poses.reshape(*tau.shape, 3), gait.duration, gait.start_shape))
+    solved = rows(tr.pack(shapes, None, gait.duration, gait.start_shape))
+    assert np.max(np.abs(solved[other_rows])) < 1e-12  # every collocation, continuity and start row
+    assert np.max(np.abs(interpolated[other_rows])) > 1e3 * max(np.max(np.abs(solved[other_rows])), 1e-15)
+    # the solved poses reach the gait's own pose to within its verified accuracy
+    assert np.max(np.abs(solved[target_rows])) < 10 * gait.verification.tolerance
