@@ -8,7 +8,8 @@
    solve_ivp, as GeometricSystemPlotter's Fourier-series gait optimiser does. It gets the
    same start shape and bounds (and rate bounds), and as initial guess the best bracket loop.
 3. Scaling: gaitopt's solve time as the mesh grows (N = 20 .. 320) and as the N-link swimmer
-   grows (3 .. 10 links); log-log slopes.
+   grows (3 .. 10 links); log-log slopes. One start without the global search (search='none'), so
+   each row times one NLP.
 
 Run:  python -m pip install ".[bench]" && python benchmarks/baselines.py
 Writes benchmarks/results/baselines.md and baselines.json.
@@ -246,14 +247,14 @@ def scaling() -> dict:
     sw = models.stretching()
     mesh = []
     for N in (20, 40, 80, 160, 320):
-        P = gaitopt.Planner(sw, intervals=N, starts=1, refine=0)
+        P = gaitopt.Planner(sw, intervals=N, starts=1, refine=0, search="none")  # one NLP per mesh, no global search
         t = time.perf_counter()
         g = P.solve((0.05, 0.0, 0.0), throw=False)
         mesh.append(dict(N=N, time=time.perf_counter() - t, iterations=g.solver.iterations, status=g.status.value, build=P.build_time))
     links = []
     for n in range(3, 11):
         sw = models.nlink(n)
-        P = gaitopt.Planner(sw, starts=1, refine=0)
+        P = gaitopt.Planner(sw, starts=1, refine=0, search="none")
         t = time.perf_counter()
         g = P.solve((0.02 * sw.length_scale, 0.0, 0.0), throw=False)
         links.append(dict(links=n, time=time.perf_counter() - t, iterations=g.solver.iterations, status=g.status.value, build=P.build_time))
@@ -276,7 +277,7 @@ def main() -> None:
         sw = models.create(name)
         target = np.array(target)
         t = time.perf_counter()
-        g1 = gaitopt.plan(sw, target, starts=1)
+        g1 = gaitopt.plan(sw, target, starts=1, search="none")  # one start, as scipy has
         t1 = time.perf_counter() - t
         t = time.perf_counter()
         g4 = gaitopt.plan(sw, target)
@@ -299,16 +300,16 @@ def main() -> None:
          f"({total:.0f} s on this 2-core machine). Duration T = 1, one cycle, C_perp/C_par = 2.",
          f"The numpy RFT model used by the scipy baseline agrees with gaitopt's to {model_check:.1e}.", "",
          "## Energy and accuracy", "",
-         "gaitopt's energy is its 4-start default; for the growing model, whose default adds a small effort term on the",
+         "gaitopt's energy is its default planner's (4 starts and the global search); for the growing model, whose default adds a small effort term on the",
          "non-dissipating growth rates, it is re-solved with `null_effort=0` (energy alone, rate bounds as scipy has).", "",
-         "| model | target | gaitopt energy (4 starts) | pose error | loops energy | loops error | loops in bounds | scipy energy | scipy error | scipy ok |",
+         "| model | target | gaitopt energy (default planner) | pose error | loops energy | loops error | loops in bounds | scipy energy | scipy error | scipy ok |",
          "|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         lp, sp = r["loops"], r["scipy"]
         L.append(f"| {r['model']} | {tuple(r['target'])} | {r['gaitopt_energy']:.4g} | {r['gaitopt_error']:.1e} | {lp['energy']:.4g} | "
                  f"{lp['pose_error']:.1e} | {lp['in_bounds']} | {sp['energy']:.4g} | {sp['pose_error']:.1e} | {sp['success']} |")
     L += ["", "## Ratios (measured in this run)", "",
-          "| model | target | loops energy / gaitopt | scipy energy / gaitopt | scipy time / gaitopt time (1 start) | scipy time / gaitopt time (4 starts) |",
+          "| model | target | loops energy / gaitopt | scipy energy / gaitopt | scipy time / gaitopt time (1 start, search='none') | scipy time / gaitopt time (default planner) |",
           "|---|---|---|---|---|---|"]
     for r in rows:
         sp = r["scipy"]

@@ -4,11 +4,11 @@
    reference shape, T = 1), the most efficient forward gait (``objective="efficiency"``,
    ``direction=(1, 0, 0)``, ``transverse="zero"``) and the fastest one under the rate bound
    ``|u_i| <= 2`` (``objective="displacement"``, same direction): efficiency ``d / sqrt(E T)``,
-   speed ``d / T``, energy per cycle, and the loop's size (efficiency plans on
-   ``EFFICIENCY_INTERVALS`` intervals, the others on the default 40): its metric length
+   speed ``d / T``, energy per cycle, the final mesh (every plan starts from the default 40
+   intervals and refines where verification asks for it), and the loop's size: its metric length
    ``L = int sqrt(u^T M u) dt`` and its extent (the largest range of a shape variable, as a
    fraction of that variable's bound span).
-2. Figure: efficiency against metric length for Purcell's swimmer and the stretching swimmer:
+2. Figure: efficiency against metric length for Purcell's, the sliding and the stretching swimmer:
    the energy-optimal forward gaits to a row of distances (each a feasible gait of the
    efficiency problem), with the efficiency optimum marked.
 3. Speed goal: each new problem file (``problems/purcell_most_efficient.toml``,
@@ -35,12 +35,8 @@ ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "benchmarks" / "results"
 FORWARD = (1.0, 0.0, 0.0)
 RATE = 2.0
-FIGURE_MODELS = ("purcell", "sliding")
+FIGURE_MODELS = ("purcell", "sliding", "stretching")
 FRACTIONS = np.linspace(0.15, 1.6, 7)  # distances of the energy-optimal family, in units of the efficiency optimum's
-# The efficiency optimum rides the shape bounds at constant power: fast where M(s) is small. On
-# 40 intervals such gaits miss the verification tolerance (1e-6) by 1e-5 to 1e-3 and their mesh
-# refinement fails to converge (sliding, stretching), so the efficiency plans use 80 intervals.
-EFFICIENCY_INTERVALS = 80
 NEW_PROBLEMS = ("purcell_most_efficient", "stretching_fastest_turn", "purcell_free_stroke")
 REPEATS = 3
 
@@ -73,6 +69,7 @@ def row(name: str, form: str, gait: gaitopt.Gait, seconds: float) -> dict:
         "energy": gait.energy_per_cycle,
         "metric_length": metric_length(gait),
         "extent": extent(gait),
+        "intervals": gait.intervals,
         "seconds": seconds,
     }
 
@@ -84,7 +81,7 @@ def table_rows() -> list[dict]:
         if not gaitopt.controllability(sw).gait_controllable:
             continue
         for form, options in (
-            ("most efficient", {"objective": "efficiency", "intervals": EFFICIENCY_INTERVALS}),
+            ("most efficient", {"objective": "efficiency"}),
             (f"fastest, |u| <= {RATE:g}", {"objective": "displacement", "max_rate": RATE}),
         ):
             t = time.perf_counter()
@@ -98,8 +95,8 @@ def figure_data() -> dict:
     data = {}
     for name in FIGURE_MODELS:
         sw = models.create(name)
-        best = gaitopt.plan(sw, None, objective="efficiency", direction=FORWARD, transverse="zero", intervals=EFFICIENCY_INTERVALS)
-        planner = gaitopt.Planner(sw, intervals=EFFICIENCY_INTERVALS)
+        best = gaitopt.plan(sw, None, objective="efficiency", direction=FORWARD, transverse="zero")
+        planner = gaitopt.Planner(sw)
         family = []
         for d in FRACTIONS * best.cycle_displacement[0]:
             gait = planner.solve((d, 0.0, 0.0), throw=False)
@@ -143,15 +140,23 @@ def write(rows: list[dict], fig: dict, speed: dict) -> None:
         "Command: `python benchmarks/problem_forms.py`. T = 1, start at each model's reference shape, default",
         f"parameters and bounds; forward = direction (1, 0, 0) with transverse='zero'; fastest under |u_i| <= {RATE:g}.",
         "Efficiency = d / sqrt(E T); metric length = int sqrt(u^T M u) dt; extent = largest range of a shape",
-        "variable over its bound span. Efficiency plans on 80 intervals (see EFFICIENCY_INTERVALS), the rest on 40.",
+        "variable over its bound span. Every plan starts on the default 40 intervals; N is the final mesh.",
         "",
-        "| model | gait | status | efficiency | speed | energy | metric length | extent | plan time (s) |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| model | gait | status | efficiency | speed | energy | metric length | extent | N | plan time (s) |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         lines.append(
             f"| {r['model']} | {r['form']} | {r['status']} | {r['efficiency']:.4g} | {r['speed']:.4g} | {r['energy']:.4g} | "
-            f"{r['metric_length']:.4g} | {r['extent']:.3f} | {r['seconds']:.2f} |"
+            f"{r['metric_length']:.4g} | {r['extent']:.3f} | {r['intervals']} | {r['seconds']:.2f} |"
+        )
+    lines += ["", "## Efficiency against loop size (the figure)", ""]
+    for name, d in fig.items():
+        fam = d["energy_optimal"]
+        top = max(fam, key=lambda f: f["efficiency"]) if fam else None
+        lines.append(
+            f"- {name}: efficiency optimum {d['optimum']['efficiency']:.4g}; the best of {len(fam)} energy-optimal gaits"
+            + (f" {top['efficiency']:.4g} (to x = {top['distance']:.3g})." if top else ": none verified.")
         )
     ref = speed["reference"]
     lines += [
