@@ -210,7 +210,30 @@ def objective_loops(pb: PlanningProblem, s0: np.ndarray, count: int) -> list[Loo
             for j, version in enumerate(versions):
                 scored.append((-d, j, k, version))
     scored.sort(key=lambda t: t[:3])
-    return [t[3] for t in scored[:count]]
+    return _without_mirror_images(pb, s0, [t[3] for t in scored])[:count]
+
+
+def _without_mirror_images(pb: PlanningProblem, s0: np.ndarray, loops: list[Loop]) -> list[Loop]:
+    """``loops`` without those that are the mirror image of an earlier one, for a symmetry of
+    the problem (:func:`symmetries`) that fixes ``s0`` and leaves the maximised objective
+    unchanged (weights ``w`` with ``D w = w``; ``|(x, y)|`` under every ``D``): the mirror image
+    of a loop ends, exactly, in the mirror image of its gait, with the same objective, so it
+    would only repeat a start (measured: half of the stretching swimmer's starts).
+    """
+    w = None if pb.direction is None else np.asarray(pb.direction, float)
+    syms = [
+        sym for sym in symmetries(pb)
+        if np.allclose(sym.shape(s0), s0, atol=1e-12) and (w is None or np.allclose(sym.D * w, w))
+    ]
+    kept: list[Loop] = []
+    vectors: list[np.ndarray] = []
+    for loop in loops:
+        images = [np.concatenate([(loop.a @ sym.P.T).ravel(), (loop.b @ sym.P.T).ravel()]) * loop.radius for sym in syms]
+        if any(np.allclose(im, v, rtol=0, atol=1e-9) for im in images for v in vectors):
+            continue
+        kept.append(loop)
+        vectors.append(np.concatenate([loop.a.ravel(), loop.b.ravel()]) * loop.radius)
+    return kept
 
 
 # ---------------------------------------------------------------------- symmetries

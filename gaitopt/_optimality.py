@@ -17,8 +17,8 @@ from typing import Any, Mapping
 class Search(str, Enum):
     """The planner's global search (``Planner(search=...)``)."""
 
-    SCREEN = "screen"  # every candidate loop on a coarse mesh, the best few refined (default)
-    SYMMETRIC = "symmetric"  # the screen, plus the symmetric counterparts of the target, mapped back
+    SCREEN = "screen"  # every candidate loop on a coarse mesh, the best few refined (default); the efficiency: every loop on the full mesh
+    SYMMETRIC = "symmetric"  # the screen, plus the symmetric counterparts of the target, mapped back (as SCREEN without a target)
     NONE = "none"  # the ``starts`` best-ranked loops on the full mesh only
 
 
@@ -31,12 +31,15 @@ class OptimalityEvidence:
     search
         The search that ran (:class:`Search` value).
     candidates
-        Candidate loops tried (on the coarse mesh for the screen).
+        Candidate loops tried (on the coarse mesh for the screen of a target; on the full mesh
+        for the target-free objectives, whose search solves every distinct loop).
     local_optima
-        Distinct local minima found (energies differing by more than 0.1%).
+        Distinct local optima found (values differing by more than 0.1%).
     energies
         Their energies (over all K cycles), cheapest first: the refined ones on the full mesh,
-        then those of the coarse screen not refined (marked by ``coarse``).
+        then those of the coarse screen not refined (marked by ``coarse``). For a maximised
+        objective (``quantity`` ``"displacement"`` or ``"efficiency"``), its values per cycle
+        instead, largest first.
     coarse
         How many of ``energies`` (the last ones) are coarse-mesh energies only.
     symmetric_agree
@@ -45,6 +48,9 @@ class OptimalityEvidence:
         ``None`` where none were solved.
     counterparts
         Labels of the counterparts solved (e.g. ``"mirror"``, ``"reversal"``).
+    quantity
+        What ``energies`` holds: ``"energy"`` (the objective of a target), or the maximised
+        ``"displacement"`` or ``"efficiency"``.
     """
 
     search: str
@@ -54,6 +60,7 @@ class OptimalityEvidence:
     coarse: int = 0
     symmetric_agree: bool | None = None
     counterparts: tuple[str, ...] = ()
+    quantity: str = "energy"
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dictionary (see :meth:`from_dict`)."""
@@ -65,6 +72,7 @@ class OptimalityEvidence:
             "coarse": self.coarse,
             "symmetric_agree": self.symmetric_agree,
             "counterparts": list(self.counterparts),
+            "quantity": self.quantity,
         }
 
     @classmethod
@@ -84,6 +92,7 @@ class OptimalityEvidence:
             coarse=int(data.get("coarse", 0)),
             symmetric_agree=None if data.get("symmetric_agree") is None else bool(data["symmetric_agree"]),
             counterparts=tuple(str(c) for c in data.get("counterparts", ())),
+            quantity=str(data.get("quantity", "energy")),
         )
 
     def summary(self) -> str:
@@ -93,6 +102,8 @@ class OptimalityEvidence:
         else:
             head = f"{self.search} of {self.candidates} loops"
         energies = ", ".join(f"{e:.4g}" for e in self.energies[:4]) + (", ..." if len(self.energies) > 4 else "")
+        if self.quantity != "energy":  # a maximised objective: no target, so no counterparts
+            return f"{head}: {self.local_optima} local optim{'um' if self.local_optima == 1 else 'a'} of the {self.quantity} ({energies})"
         line = f"{head}: {self.local_optima} local minim{'um' if self.local_optima == 1 else 'a'} ({energies})"
         if self.symmetric_agree is not None:
             line += f"; counterparts {', '.join(self.counterparts)} {'agree' if self.symmetric_agree else 'DISAGREE'}"

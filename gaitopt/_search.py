@@ -31,7 +31,7 @@ if TYPE_CHECKING:
     from .planner import _Stage
     from .problem import PlanningProblem
 
-_ALL = 1000  # more than there are candidate loops
+ALL_LOOPS = 1000  # more than there are candidate loops
 
 
 def mirrored_gait(gait: Gait, symmetry: Symmetry) -> Gait:
@@ -165,7 +165,7 @@ def screen(coarse: "_Stage", g_c: np.ndarray, target: np.ndarray) -> tuple[list[
     pb, tr = coarse.problem, coarse.transcription
     p = tr.parameters(g_c)
     s0 = pb.nominal_start
-    loops = guesses.symmetric_closure(pb, guesses.ranked_loops(pb, s0, g_c, _ALL))
+    loops = guesses.symmetric_closure(pb, guesses.ranked_loops(pb, s0, g_c, ALL_LOOPS))
     found = []
     for loop in loops:
         a = coarse.run(coarse.solver, loop.label, coarse.guess_from_loop(loop, s0), p)

@@ -120,6 +120,10 @@ class SolverOptions:
         ``"screen"`` (default) solves every candidate loop on a coarse mesh and refines the
         best ``starts`` distinct minima; ``"symmetric"`` adds the target's symmetric
         counterparts, solved and mapped back; ``"none"`` solves the ``starts`` best-ranked loops only.
+        The target-free objectives have no counterparts: for ``objective="efficiency"`` both
+        searches solve every distinct candidate loop on the full mesh (its optimum is a loop
+        of any size, which neither the ranking nor the coarse mesh foresees), and the
+        displacement objective solves its ``starts`` best-ranked loops.
     """
 
     starts: int = 4

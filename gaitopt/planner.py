@@ -444,7 +444,10 @@ class Planner:
           every candidate loop, and its images under the problem's symmetries and time reversal,
           solved on a coarse mesh of 12 intervals, :mod:`gaitopt._search`), ``"symmetric"`` (the
           screen of the target's symmetric counterparts too, mapped back; the gait's
-          ``optimality`` says whether they agreed) or ``"none"`` (the former default).
+          ``optimality`` says whether they agreed) or ``"none"`` (the former default). The
+          efficiency objective's search (either of the first two) solves every distinct
+          candidate loop on the full mesh instead; the displacement objective's starts are its
+          best-ranked loops.
         * ``solver_options``: extra IPOPT options (e.g. ``{"max_iter": 1000}``).
         * ``progress``: ``True`` prints every IPOPT iteration; a callable ``f(iteration, objective,
           infeasibility)`` receives them.
@@ -633,7 +636,21 @@ class Planner:
                 count = 0
         if count > 0:  # no global search, or nothing of it converged: the best-ranked loops
             s0 = pb.nominal_start
-            loops = guesses.ranked_loops(pb, s0, g_c, count) if pb.needs_target else guesses.objective_loops(pb, s0, count)
+            if pb.needs_target:
+                loops = guesses.ranked_loops(pb, s0, g_c, count)
+            elif self.options.search is Search.NONE or pb.objective != "efficiency":
+                loops = guesses.objective_loops(pb, s0, count)
+            else:
+                # The efficiency's global search: every distinct candidate loop, on this mesh. Its
+                # optimum is a loop of any size, which the loops' ranking cannot foresee, and the
+                # coarse screen cannot rank them either: these optima ride the bounds with kinks
+                # that 12 intervals do not resolve. Measured on the forward gaits (transverse pinned):
+                # stretching 0.128 against 0.118 from the 4 best-ranked loops (0.098 at best on
+                # N = 12), the 4-link swimmer 0.0744 against 0.0672; the other four models equal.
+                # For the displacement under a rate bound all loops gained nothing on four models,
+                # at up to 6x the time.
+                loops = guesses.objective_loops(pb, s0, _search.ALL_LOOPS)
+                screen = ([], len(loops))
             for loop in loops:
                 attempts.append(stage.run(stage.solver, loop.label, stage.guess_from_loop(loop, s0), p))
         if not attempts:  # issue 16: no loop from the brackets (e.g. the scallop, controllability unchecked)
@@ -651,7 +668,13 @@ class Planner:
 
     def _evidence(self, runs: list[StartReport], screened: tuple[Any, ...] | None) -> OptimalityEvidence:
         """What the search found: the distinct converged minima on the final mesh, then coarse ones not refined."""
-        K = self.problem.cycles
+        pb = self.problem
+        if not pb.needs_target:  # maximised: the objective's distinct values, largest first
+            values = [-v for v in _search.distinct(sorted(r.objective for r in runs if r.converged), key=float)]
+            label = self.options.search.value if screened is not None else "warm start" if any(r.label == "warm start" for r in runs) else Search.NONE.value
+            tried = screened[1] if screened is not None else len(runs)
+            return OptimalityEvidence(label, tried, len(values), tuple(values), quantity=pb.objective)
+        K = pb.cycles
         if screened is None:
             label = "warm start" if any(r.label == "warm start" for r in runs) else Search.NONE.value
             energies = _search.distinct(sorted(r.objective * K for r in runs if r.converged), key=float)

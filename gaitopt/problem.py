@@ -15,7 +15,11 @@ Problem forms (the objective and what the gait must reach):
   ``transverse="zero"`` pins the components of ``g_c`` with zero weight to 0;
 * ``"efficiency"``: the largest ``d / sqrt(E T)`` (``E`` the energy per cycle): for a
   loop run at constant power, the displacement per unit metric length of the loop;
-  periodic gaits only.
+  periodic gaits only. Where the null effort is regularised (shape directions that
+  dissipate nothing, e.g. the growing swimmer), ``E`` in the maximised ratio includes the
+  term ``w int |P^T u|^2 dt``, while ``Gait.efficiency()`` reports the physical ``E``
+  alone, so it is the higher of the two; ``null_effort=0`` maximises the physical ratio
+  (under the rate bounds that then keep it finite).
 
 ``periodic=False`` makes a free stroke: one horizon of length ``T`` whose end shape is
 ``end`` (a shape, ``"free"`` or ``"start"``) instead of the start shape.
