@@ -215,7 +215,7 @@ def objective_loops(pb: PlanningProblem, s0: np.ndarray, count: int) -> list[Loo
 
 def _without_mirror_images(pb: PlanningProblem, s0: np.ndarray, loops: list[Loop]) -> list[Loop]:
     """``loops`` without those that are the mirror image of an earlier one, for a symmetry of
-    the problem (:func:`symmetries`) that fixes ``s0`` and leaves the maximised objective
+    the problem (:func:`symmetries`) that fixes ``s0`` (and a free stroke's end shape) and leaves the maximised objective
     unchanged (weights ``w`` with ``D w = w``; ``|(x, y)|`` under every ``D``): the mirror image
     of a loop ends, exactly, in the mirror image of its gait, with the same objective, so it
     would only repeat a start (measured: half of the stretching swimmer's starts).
@@ -224,6 +224,7 @@ def _without_mirror_images(pb: PlanningProblem, s0: np.ndarray, loops: list[Loop
     syms = [
         sym for sym in symmetries(pb)
         if np.allclose(sym.shape(s0), s0, atol=1e-12) and (w is None or np.allclose(sym.D * w, w))
+        and (pb.end_shape is None or np.allclose(sym.shape(pb.end_shape), pb.end_shape, atol=1e-12))  # a free stroke's end
     ]
     kept: list[Loop] = []
     vectors: list[np.ndarray] = []

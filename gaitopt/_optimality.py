@@ -1,8 +1,9 @@
 """Optimality evidence of a planned gait: what the global search found (issue 12).
 
 IPOPT returns local minima. The planner's global search (:mod:`gaitopt._search`) solves
-every candidate loop cheaply on a coarse mesh and refines the best few; the evidence
-records how many distinct local minima it met and their energies, so a user can see how
+every candidate loop cheaply on a coarse mesh and refines the best few (for the efficiency
+objective: every distinct loop on the full mesh); the evidence records how many distinct
+local optima it met and their energies (or maximised values), so a user can see how
 contested the answer was, and, where the symmetric counterparts of the target were
 solved, whether they agreed.
 """
@@ -39,7 +40,9 @@ class OptimalityEvidence:
         Their energies (over all K cycles), cheapest first: the refined ones on the full mesh,
         then those of the coarse screen not refined (marked by ``coarse``). For a maximised
         objective (``quantity`` ``"displacement"`` or ``"efficiency"``), its values per cycle
-        instead, largest first.
+        instead: the returned gait's first, then the other optima of the first mesh, largest
+        first. These are the NLP's objective values: where the null effort is regularised, the
+        efficiency's includes that term (:mod:`gaitopt.problem`), below ``Gait.efficiency()``.
     coarse
         How many of ``energies`` (the last ones) are coarse-mesh energies only.
     symmetric_agree
@@ -96,7 +99,7 @@ class OptimalityEvidence:
         )
 
     def summary(self) -> str:
-        """One line for people, e.g. ``screen of 13 loops: 3 local minima, energies 0.637 .. 0.888``."""
+        """One line for people, e.g. ``screen of 17 loops: 2 local minima (0.8487, 1.067); symmetric counterparts not solved``."""
         if self.search == Search.NONE.value:
             head = f"no global search ({self.candidates} ranked loops)"
         else:

@@ -7,7 +7,7 @@ Immutable data classes only; the machinery that makes them lives in ``planner`` 
 from __future__ import annotations
 
 import json
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from enum import Enum
 from pathlib import Path
 from typing import Any, Mapping
@@ -20,6 +20,7 @@ from ._collocation import basis
 from ._optimality import OptimalityEvidence
 from .errors import InputError
 from .options import DEFAULT_ENERGY_TOLERANCE
+from .problem import TARGET_FREE_OBJECTIVES
 
 FORMAT = "gaitopt.gait/2"
 PRESCRIBED_OBJECTIVE = "prescribed"  # the objective of a user-given gait (gaitopt.simulate_gait)
@@ -122,7 +123,8 @@ class StartReport:
     ----------
     label
         Where it started: ``"warm start"``, ``"given gait"``, ``"refined mesh"`` (a re-solve from the gait
-        that failed verification on a coarser mesh) or a loop's label.
+        that failed verification on a coarser mesh; ``"refined mesh, default barrier"`` its
+        retry with IPOPT's default barrier) or a loop's label.
     intervals
         Number of mesh intervals it was solved on.
     ipopt_status
@@ -299,9 +301,9 @@ class Gait:
         Weights on ``(x, y, theta)`` of the displacement it maximised (``None``: ``|(x, y)|``
         or no displacement objective); the default of :meth:`efficiency`.
     optimality
-        What the planner's global search found: the distinct local minima and their
-        energies, and whether symmetric counterparts agreed (``None`` for a gait that the
-        planner did not make).
+        What the planner's global search found: the distinct local optima and their
+        energies (or, for a maximised objective, its values), and whether symmetric
+        counterparts agreed (``None`` for a gait that the planner did not make).
     """
 
     swimmer: Swimmer = field(repr=False)
@@ -720,7 +722,7 @@ def check_gait_dict(data: Any, swimmer: Swimmer | None = None) -> dict[str, Any]
         )
     target = _array(data, "target", (3,))
     cycles = _int(data, "cycles", 1, MAX_CYCLES)
-    intervals = _int(data, "intervals", 1, MAX_INTERVALS * 2**MAX_REFINE)  # refined meshes grow
+    intervals = _int(data, "intervals", 1, MAX_INTERVALS * 3**MAX_REFINE)  # refined meshes grow (at most 3x each)
     degree = _int(data, "degree", 1, MAX_DEGREE)
     duration = _real(data, "duration", positive=True)
     energy, effort = _real(data, "energy", nonnegative=True), _real(data, "effort", nonnegative=True)
@@ -756,6 +758,10 @@ def check_gait_dict(data: Any, swimmer: Swimmer | None = None) -> dict[str, Any]
             raise InputError(f"gait key 'verification' is malformed: {exc}") from None
     solver = _optional_record(data, "solver", SolverReport.from_dict)
     optimality = _optional_record(data, "optimality", OptimalityEvidence.from_dict)
+    if optimality is not None and "quantity" not in data["optimality"] and data["objective"] in TARGET_FREE_OBJECTIVES:
+        # saved before evidence said what it holds: the negated maximised values, in that order
+        values = tuple(-v for v in optimality.energies)
+        optimality = replace(optimality, energies=values, quantity=str(data["objective"]))
     return dict(
         swimmer=swimmer, target=target, cycles=cycles, duration=duration, objective=data["objective"], status=data["status"],
         energy=energy, effort=effort, intervals=intervals, degree=degree, scheme=data["scheme"], node_shapes=node_shapes,

@@ -97,10 +97,12 @@ class SolverOptions:
     Parameters
     ----------
     starts
-        Number of initial loops solved from; the cheapest verified gait is returned.
+        Number of initial loops solved from; the cheapest verified gait is returned. With the
+        global search, the number of the screen's minima solved on the full mesh; the
+        efficiency's search solves every distinct loop, whatever ``starts``.
     refine
         How many times a converged gait that fails verification is re-solved on a refined
-        mesh, warm-started from it (0 disables).
+        mesh, started from it (0 disables).
     verify_tolerance
         Largest accepted verified pose error, loop closure and collocation disagreement.
     compile

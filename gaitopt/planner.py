@@ -152,9 +152,9 @@ def refined_mesh(mesh: np.ndarray, defects: np.ndarray, tolerance: float, reduct
     Halving an interval is predicted to divide its error by ``reduction`` (4: a kink of the
     control inside it, the usual reason for a failed verification; smooth parts gain far
     more), shared between the halves. The largest predicted error is halved until their sum
-    is below ``tolerance / 4``, at most doubling the number of intervals; where the error is
-    a kink, this adds a few levels of small intervals around it and leaves the rest alone.
-    The neighbours of every refined interval are halved once as well.
+    is below ``tolerance / 4``, with at most ``N`` halvings; where the error is a kink, this
+    adds a few levels of small intervals around it and leaves the rest alone. The neighbours
+    of every refined interval are halved once as well, so the mesh grows to at most ``3 N``.
     """
     mesh, defects = np.asarray(mesh, float), np.asarray(defects, float)
     heap = [(-e, a, b) for e, a, b in zip(defects, mesh[:-1], mesh[1:])]
@@ -272,6 +272,11 @@ class _Stage:
         if decade not in self.warm_solvers:
             self.warm_solvers[decade] = self._make_solver({**_WARM, "obj_scaling_factor": 10.0**decade})
         return self.warm_solvers[decade]
+
+    @property
+    def refine_differs(self) -> bool:
+        """Whether the refined-mesh solver differs from the default one (the user's IPOPT options may set both barriers alike)."""
+        return {**_IPOPT_DEFAULTS, **_REFINE, **self.options.ipopt} != {**_IPOPT_DEFAULTS, **self.options.ipopt}
 
     @property
     def refine_solver(self) -> ca.Function:
@@ -439,7 +444,8 @@ class Planner:
 
         * ``starts``: number of starts solved on the full mesh (the best verified gait is returned):
           with the global search, the cheapest distinct minima of the coarse screen (those within
-          10% of the best); without it, the best-ranked bracket loops.
+          10% of the best); without it, the best-ranked bracket loops. The efficiency's search
+          solves every distinct loop whatever ``starts``.
         * ``search``: the global search of a solve without a warm start: ``"screen"`` (default:
           every candidate loop, and its images under the problem's symmetries and time reversal,
           solved on a coarse mesh of 12 intervals, :mod:`gaitopt._search`), ``"symmetric"`` (the
@@ -457,8 +463,8 @@ class Planner:
         * ``refine``: how many times a converged gait that fails verification is re-solved on a
           refined mesh, started from it (0 disables). Each time, the intervals of the failed gait whose own
           integration error (:func:`gaitopt.verification.interval_defects`) is largest are halved
-          (repeatedly) until the predicted error is a quarter of the tolerance, at most doubling
-          the intervals. Gaits that ride a bound have kinks inside a few intervals and need it
+          (repeatedly) until the predicted error is a quarter of the tolerance, and their
+          neighbours once (:func:`refined_mesh`: at most ``3 N`` intervals). Gaits that ride a bound have kinks inside a few intervals and need it
           there; the re-optimised gait moves its kinks, so a second refinement looks at its own
           defects again (halving every interval instead was measured to fail where this passes:
           stretching's most efficient forward gait failed with a pose error of 5.4e-6 on 180
@@ -596,7 +602,7 @@ class Planner:
             solve_time=time.perf_counter() - t0,
             refined_from=None if stage is self._base else self.discretisation.intervals,
         )
-        gait = stage.gait(chosen, report, self._evidence(runs, screened))
+        gait = stage.gait(chosen, report, self._evidence(runs, screened, report.chosen))
         if throw and not gait.succeeded:
             raise PlanningError(gait.failure())
         return gait
@@ -614,7 +620,7 @@ class Planner:
             if refining:
                 x0 = stage.guess_from_gait(initial_guess, solve_poses=True)
                 attempts.append(stage.run(stage.refine_solver, "refined mesh", x0, p))
-                if not attempts[-1].converged:  # then IPOPT's default barrier from the same point
+                if not attempts[-1].converged and stage.refine_differs:  # then IPOPT's default barrier from the same point
                     attempts.append(stage.run(stage.solver, "refined mesh, default barrier", x0, p))
             else:
                 attempts.append(stage.run(stage.solver, "given gait", stage.guess_from_gait(initial_guess), p))
@@ -638,7 +644,7 @@ class Planner:
             s0 = pb.nominal_start
             if pb.needs_target:
                 loops = guesses.ranked_loops(pb, s0, g_c, count)
-            elif self.options.search is Search.NONE or pb.objective != "efficiency":
+            elif self.options.search is Search.NONE or pb.objective != "efficiency" or refining:  # refining: the fallback, one loop
                 loops = guesses.objective_loops(pb, s0, count)
             else:
                 # The efficiency's global search: every distinct candidate loop, on this mesh. Its
@@ -666,12 +672,21 @@ class Planner:
             self.build_time += self._coarse.build_time
         return self._coarse
 
-    def _evidence(self, runs: list[StartReport], screened: tuple[Any, ...] | None) -> OptimalityEvidence:
-        """What the search found: the distinct converged minima on the final mesh, then coarse ones not refined."""
+    def _evidence(self, runs: list[StartReport], screened: tuple[Any, ...] | None, chosen: int) -> OptimalityEvidence:
+        """What the search found: the distinct converged minima on the final mesh, then coarse ones not refined.
+
+        For a maximised objective: the returned run's value, then the other distinct optima
+        of the first mesh (not the one that was refined into the answer), largest first.
+        """
         pb = self.problem
-        if not pb.needs_target:  # maximised: the objective's distinct values, largest first
-            values = [-v for v in _search.distinct(sorted(r.objective for r in runs if r.converged), key=float)]
-            label = self.options.search.value if screened is not None else "warm start" if any(r.label == "warm start" for r in runs) else Search.NONE.value
+        if not pb.needs_target:
+            answer, first = runs[chosen], runs[0].intervals
+            others = sorted((r for r in runs if r.converged and r.intervals == first), key=lambda r: r.objective)
+            if answer.intervals != first and others:
+                others = others[1:]  # the best of the first mesh failed verification and became the answer, refined
+            values = _search.distinct([answer.objective] + [r.objective for r in others], key=float)
+            values = [-values[0]] + sorted((-v for v in values[1:]), reverse=True)
+            label = Search.SCREEN.value if screened is not None else "warm start" if any(r.label == "warm start" for r in runs) else Search.NONE.value
             tried = screened[1] if screened is not None else len(runs)
             return OptimalityEvidence(label, tried, len(values), tuple(values), quantity=pb.objective)
         K = pb.cycles

@@ -5,11 +5,13 @@ the same direction is a feasible gait of the efficiency problem (and, under the 
 bound, of the displacement problem), so the optimum must be at least as good.
 """
 
+import json
+
 import numpy as np
 import pytest
 from test_transcription import assert_derivatives_match
 
-from gaitopt import Planner, Status, errors, models, plan
+from gaitopt import Gait, Planner, Status, errors, models, plan
 from gaitopt.problem import EndCondition, make_problem
 from gaitopt._transcription import Transcription
 
@@ -135,8 +137,26 @@ def test_mirror_images_of_loops_are_dropped_only_where_the_objective_is_symmetri
         assert not any(np.allclose(image, v, atol=1e-9) for v in vectors[:i])
     # y changes sign under this mirror: for a sideways swim the images are other starts
     assert len(guesses.objective_loops(sideways, s0, 1000)) > len(kept)
-    evidence = plan(sw, None, objective="displacement", direction=FORWARD, max_rate=2.0, intervals=12, starts=2).optimality
-    assert evidence.quantity == "displacement" and evidence.energies == tuple(sorted(evidence.energies, reverse=True))
+    # a free stroke's end shape must be its own image too
+    free = dict(objective="displacement", direction=FORWARD, max_rate=2.0, periodic=False)
+    symmetric_end = make_problem(sw, end=(1.0, 0.8, 0.8), **free)
+    skewed_end = make_problem(sw, end=(1.0, 0.7, 0.9), **free)
+    assert len(guesses.objective_loops(skewed_end, s0, 1000)) > len(guesses.objective_loops(symmetric_end, s0, 1000))
+
+
+def test_evidence_of_a_maximised_objective_and_its_old_files(tmp_path):
+    gait = plan(models.stretching(), None, objective="displacement", direction=FORWARD, max_rate=2.0, intervals=12, starts=2)
+    evidence = gait.optimality
+    assert evidence.quantity == "displacement" and evidence.energies[0] == pytest.approx(gait.cycle_displacement[0], rel=1e-9)
+    assert list(evidence.energies[1:]) == sorted(evidence.energies[1:], reverse=True)
+    assert "local optim" in evidence.summary() and "displacement" in evidence.summary()
+    # files written before evidence said what it holds stored the negated values as energies
+    data = gait.to_dict()
+    data["optimality"] = {k: v for k, v in data["optimality"].items() if k != "quantity"}
+    data["optimality"]["energies"] = [-v for v in evidence.energies]
+    path = tmp_path / "old.json"
+    path.write_text(json.dumps(data))
+    assert Gait.load(path).optimality == evidence
 
 
 @pytest.mark.slow
