@@ -122,9 +122,9 @@ class StartReport:
     Attributes
     ----------
     label
-        Where it started: ``"warm start"``, ``"given gait"``, ``"refined mesh"`` (a re-solve from the gait
-        that failed verification on a coarser mesh; ``"refined mesh, default barrier"`` its
-        retry with IPOPT's default barrier) or a loop's label.
+        Where it started: ``"warm start"``, ``"given gait"``, ``"refined mesh"`` or ``"refined mesh,
+        default barrier"`` (a re-solve from the gait that failed verification on a coarser
+        mesh, with a monotone barrier or IPOPT's default one) or a loop's label.
     intervals
         Number of mesh intervals it was solved on.
     ipopt_status

@@ -59,13 +59,18 @@ _WARM: dict[str, Any] = {
     "warm_start_slack_bound_frac": 1e-3,
     "warm_start_mult_bound_push": 1e-3,
 }
-# Re-solve on a refined mesh, from the gait that failed verification, resampled: nearly
-# feasible and nearly optimal, riding the same bounds. The adaptive barrier restarts at
-# mu = 0.1 and leaves it. Measured on the most efficient forward gaits (transverse pinned),
-# from N = 40: sliding, adaptive 300 iterations to a violation of 0.58 from a start violating
-# 2.7e-5, monotone from mu = 1e-4 / 1e-6: 70 / 45 iterations; stretching, two refinements,
-# 1e-4: a spurious optimum that no longer converges, 1e-6: verified on 177 intervals.
-# Multipliers do not carry over to the new mesh, so this is not _WARM.
+# Re-solve of a maximised objective (displacement, efficiency) on a refined mesh, from the
+# gait that failed verification, resampled: nearly feasible and nearly optimal, riding the
+# same bounds. The adaptive barrier restarts at mu = 0.1, pushes it off its bounds, and
+# nothing in a linear or ratio objective pulls it back. Measured on the most efficient
+# forward gaits (transverse pinned), from N = 40: sliding, adaptive 300 iterations to a
+# violation of 0.58 from a start violating 2.7e-5, monotone from mu = 1e-4 / 1e-6: 70 / 45
+# iterations; stretching, two refinements, 1e-4: a spurious optimum that no longer
+# converges, 1e-6: verified on 177 intervals. An energy to a target keeps the default
+# barrier first (measured: monotone made growing's re-solves in benchmarks/plan_speed.py
+# take 30 instead of 22 iterations, on a mesh of 54 instead of 46 intervals); either way
+# the other barrier is the fallback. Multipliers do not carry over to the new mesh, so
+# this is not _WARM.
 _REFINE: dict[str, Any] = {"mu_strategy": "monotone", "mu_init": 1e-6}
 # Secant predictor of a warm start: used when the new target continues the last step (the
 # cosine of the two steps at least _SECANT_MIN_COS, at most _SECANT_MAX_STEP times as long).
@@ -619,9 +624,15 @@ class Planner:
         if initial_guess is not None:
             if refining:
                 x0 = stage.guess_from_gait(initial_guess, solve_poses=True)
-                attempts.append(stage.run(stage.refine_solver, "refined mesh", x0, p))
-                if not attempts[-1].converged and stage.refine_differs:  # then IPOPT's default barrier from the same point
-                    attempts.append(stage.run(stage.solver, "refined mesh, default barrier", x0, p))
+                barriers = [(stage.solver, "refined mesh, default barrier"), (stage.refine_solver, "refined mesh")]
+                if not pb.needs_target:  # a maximised objective: the monotone barrier first (see _REFINE)
+                    barriers.reverse()
+                if not stage.refine_differs:  # the user's options make the two the same
+                    barriers = barriers[:1]
+                for solver, label in barriers:
+                    attempts.append(stage.run(solver, label, x0, p))
+                    if attempts[-1].converged:
+                        break
             else:
                 attempts.append(stage.run(stage.solver, "given gait", stage.guess_from_gait(initial_guess), p))
             count -= 1
