@@ -4,7 +4,7 @@ Every problem in ``problems/`` that is meant to succeed, plus Purcell's swimmer 
 and the stretching swimmer to x = 0.1, is planned twice with the file's own settings: once
 from the reference shape (``start=None``; the problem file's ``start = "reference"``) and
 once with ``start="free"`` (the optimiser also chooses s0 = s(T)). Printed per problem:
-status, energy, total IPOPT iterations over all starts, wall-clock solve time (building
+status, energy, total IPOPT iterations of the runs on the full mesh (the coarse screen not counted), wall-clock solve time (building
 included), and the ratios reference / free. A ratio of energies above 1 is what a
 reference start costs a user who only wants the cheapest gait.
 
@@ -51,7 +51,7 @@ def main() -> None:
         lines.append(text)
 
     say("start shape: the reference shape s* (start=None) against start='free'; each problem file's own settings")
-    say("(energy over all cycles; iterations: all starts; time: building and solving, wall clock)")
+    say("(energy over all cycles; iterations: every run on the full mesh, not the global search's coarse screen; time: building and solving, wall clock)")
     say()
     say(f"{'problem':<36s} {'status ref/free':<22s} {'E ref':>10s} {'E free':>10s} {'E ref/free':>10s} "
         f"{'it ref':>7s} {'it free':>7s} {'t ref':>7s} {'t free':>7s}  free s0")
