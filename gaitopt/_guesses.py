@@ -59,6 +59,14 @@ class Loop:
     def scaled(self, radius: float) -> "Loop":
         return Loop(self.label, self.a, self.b, float(radius))
 
+    def mirrored(self, sym: "Symmetry") -> "Loop":
+        """The image under ``sym`` of this loop through a start ``s0`` that ``sym`` fixes (``s - s0`` maps by ``P``)."""
+        return Loop(f"{self.label} {sym.label}", self.a @ sym.P.T, self.b @ sym.P.T, self.radius)
+
+    def vector(self) -> np.ndarray:
+        """The scaled coefficients in one vector: equal vectors are the same loop."""
+        return np.concatenate([self.a.ravel(), self.b.ravel()]) * self.radius
+
 
 def _room(pb: PlanningProblem, s0: np.ndarray) -> np.ndarray:
     room = np.minimum(s0 - pb.lower, pb.upper - s0)
@@ -227,13 +235,10 @@ def _without_mirror_images(pb: PlanningProblem, s0: np.ndarray, loops: list[Loop
         and (pb.end_shape is None or np.allclose(sym.shape(pb.end_shape), pb.end_shape, atol=1e-12))  # a free stroke's end
     ]
     kept: list[Loop] = []
-    vectors: list[np.ndarray] = []
     for loop in loops:
-        images = [np.concatenate([(loop.a @ sym.P.T).ravel(), (loop.b @ sym.P.T).ravel()]) * loop.radius for sym in syms]
-        if any(np.allclose(im, v, rtol=0, atol=1e-9) for im in images for v in vectors):
-            continue
-        kept.append(loop)
-        vectors.append(np.concatenate([loop.a.ravel(), loop.b.ravel()]) * loop.radius)
+        images = [loop.mirrored(sym).vector() for sym in syms]
+        if not any(np.allclose(im, k.vector(), rtol=0, atol=1e-9) for im in images for k in kept):
+            kept.append(loop)
     return kept
 
 
@@ -357,21 +362,18 @@ def symmetric_closure(pb: PlanningProblem, loops: list[Loop]) -> list[Loop]:
     loops
         Candidate loops (scaled), through the problem's start shape.
     """
-    def vector(loop: Loop) -> np.ndarray:
-        return np.concatenate([loop.a.ravel(), loop.b.ravel()]) * loop.radius
-
     syms = symmetries(pb)
     out = list(loops)
-    vectors = [vector(loop) for loop in out]
+    vectors = [loop.vector() for loop in out]
     for loop in loops:
         if loop.label == ELLIPSE_LABEL:
             continue  # made for this target's direction: its images serve the counterparts' targets
         images = [Loop(f"{loop.label} reversed", loop.a, -loop.b, loop.radius)]
         for sym in syms:  # s0 is fixed, so s - s0 maps by P alone
-            m = Loop(f"{loop.label} {sym.label}", loop.a @ sym.P.T, loop.b @ sym.P.T, loop.radius)
+            m = loop.mirrored(sym)
             images += [m, Loop(f"{m.label} reversed", m.a, -m.b, m.radius)]
         for im in images:
-            v = vector(im)
+            v = im.vector()
             if not any(np.allclose(v, w, rtol=0, atol=1e-9) for w in vectors):
                 vectors.append(v)
                 out.append(im)

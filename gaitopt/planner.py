@@ -469,11 +469,11 @@ class Planner:
           refined mesh, started from it (0 disables). Each time, the intervals of the failed gait whose own
           integration error (:func:`gaitopt.verification.interval_defects`) is largest are halved
           (repeatedly) until the predicted error is a quarter of the tolerance, and their
-          neighbours once (:func:`refined_mesh`: at most ``3 N`` intervals). Gaits that ride a bound have kinks inside a few intervals and need it
-          there; the re-optimised gait moves its kinks, so a second refinement looks at its own
-          defects again (halving every interval instead was measured to fail where this passes:
-          stretching's most efficient forward gait failed with a pose error of 5.4e-6 on 180
-          intervals, and verifies on 177 this way).
+          neighbours once (:func:`refined_mesh`: at most ``3 N`` intervals). Gaits that ride a
+          bound have kinks inside a few intervals and need it there; the re-optimised gait
+          moves its kinks, so a second refinement looks at its own defects again (halving every
+          interval instead was measured to fail where this passes: stretching's most efficient
+          forward gait failed with a pose error of 5.4e-6 on 180 intervals).
         * ``compile``: evaluate the per-interval functions as compiled C (``gaitopt._compiled``):
           IPOPT iterations about twice as fast, for seconds of compiling once per model and
           discretisation (cached on disk). Needs a C compiler and a fixed duration.
