@@ -189,6 +189,14 @@ def objective_loops(pb: PlanningProblem, s0: np.ndarray, count: int) -> list[Loo
     Scores: the displacement ``d`` along the direction (``|(x, y)|`` without one) of the
     cheap simulation, and for the efficiency ``d / L`` with ``L`` the metric length of the
     loop (the efficiency of the loop run at constant power).
+
+    For the efficiency, loops that move against the direction (``d <= 0``) are dropped while
+    any loop moves along it. Every circle comes in both orientations, and the other
+    orientation is the same loop run backwards, which moves by ``g^-1``. A backward start
+    must first shrink to nothing and then grow the other way. On the six library models
+    (forward, transverse pinned), dropping these starts left five optima the same, and
+    stretching's 0.1% lower (0.1278 against 0.1280, a neighbouring optimum). It cut the
+    efficiency search by 1.1-3.2x; ``benchmarks/problem_forms.py`` times it.
     """
     sw = pb.swimmer
     w = None if pb.direction is None else np.asarray(pb.direction, float)
@@ -217,6 +225,8 @@ def objective_loops(pb: PlanningProblem, s0: np.ndarray, count: int) -> list[Loo
                 d = d / length if length > 0 else -np.inf
             for j, version in enumerate(versions):
                 scored.append((-d, j, k, version))
+    if pb.objective == "efficiency" and any(t[0] < 0 for t in scored):
+        scored = [t for t in scored if t[0] < 0]  # only the loops that move along the direction
     scored.sort(key=lambda t: t[:3])
     return _without_mirror_images(pb, s0, [t[3] for t in scored])[:count]
 

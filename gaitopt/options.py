@@ -99,7 +99,7 @@ class SolverOptions:
     starts
         Number of initial loops solved from; the cheapest verified gait is returned. With the
         global search, the number of the screen's minima solved on the full mesh; the
-        efficiency's search solves every distinct loop, whatever ``starts``.
+        efficiency's search solves every distinct forward loop, whatever ``starts``.
     refine
         How many times a converged gait that fails verification is re-solved on a refined
         mesh, started from it (0 disables).
@@ -123,7 +123,8 @@ class SolverOptions:
         best ``starts`` distinct minima; ``"symmetric"`` adds the target's symmetric
         counterparts, solved and mapped back; ``"none"`` solves the ``starts`` best-ranked loops only.
         The target-free objectives have no counterparts: for ``objective="efficiency"`` both
-        searches solve every distinct candidate loop on the full mesh (its optimum is a loop
+        searches solve every distinct candidate loop that moves along the direction on the full
+        mesh (its optimum is a loop
         of any size, which neither the ranking nor the coarse mesh foresees), and the
         displacement objective solves its ``starts`` best-ranked loops.
     """

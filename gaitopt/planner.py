@@ -450,14 +450,14 @@ class Planner:
         * ``starts``: number of starts solved on the full mesh (the best verified gait is returned):
           with the global search, the cheapest distinct minima of the coarse screen (those within
           10% of the best); without it, the best-ranked bracket loops. The efficiency's search
-          solves every distinct loop whatever ``starts``.
+          solves every distinct forward loop whatever ``starts``.
         * ``search``: the global search of a solve without a warm start: ``"screen"`` (default:
           every candidate loop, and its images under the problem's symmetries and time reversal,
           solved on a coarse mesh of 12 intervals, :mod:`gaitopt._search`), ``"symmetric"`` (the
           screen of the target's symmetric counterparts too, mapped back; the gait's
           ``optimality`` says whether they agreed) or ``"none"`` (the former default). The
           efficiency objective's search (either of the first two) solves every distinct
-          candidate loop on the full mesh instead; the displacement objective's starts are its
+          candidate loop that moves along the direction on the full mesh instead; the displacement objective's starts are its
           best-ranked loops.
         * ``solver_options``: extra IPOPT options (e.g. ``{"max_iter": 1000}``).
         * ``progress``: ``True`` prints every IPOPT iteration; a callable ``f(iteration, objective,
@@ -658,7 +658,7 @@ class Planner:
             elif self.options.search is Search.NONE or pb.objective != "efficiency" or refining:  # refining: the fallback, one loop
                 loops = guesses.objective_loops(pb, s0, count)
             else:
-                # The efficiency's global search: every distinct candidate loop, on this mesh. Its
+                # The efficiency's global search: every distinct candidate loop that moves along the direction, on this mesh. Its
                 # optimum is a loop of any size, which the loops' ranking cannot foresee, and the
                 # coarse screen cannot rank them either: these optima ride the bounds with kinks
                 # that 12 intervals do not resolve. Measured on the forward gaits (transverse pinned):

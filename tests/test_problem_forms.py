@@ -121,6 +121,23 @@ def test_most_efficient_gait_with_pinned_transverse_verifies_on_the_default_mesh
     assert best.optimality.quantity == "efficiency" and best.optimality.energies[0] == pytest.approx(-best.solver.runs[best.solver.chosen].objective)
 
 
+@pytest.mark.parametrize("name", ["stretching", "purcell"])
+def test_efficiency_starts_move_forward_and_the_dropped_ones_are_reversals(name):
+    """A loop of the other orientation is the same loop run backwards: it moves by exactly g^-1."""
+    from gaitopt import _guesses as guesses, se2
+
+    pb = make_problem(models.create(name), objective="efficiency", direction=FORWARD, transverse="zero")
+    s0 = pb.nominal_start
+    candidates = guesses.candidate_loops(pb, s0, np.array(FORWARD))
+    for loop in candidates:
+        backwards = guesses.Loop(loop.label, loop.a, -loop.b, 0.3)
+        g, g_back = guesses.displacement(pb, s0, loop.scaled(0.3)), guesses.displacement(pb, s0, backwards)
+        np.testing.assert_allclose(se2.compose(g, g_back), 0.0, atol=1e-12)
+    moves = [float(guesses.displacement(pb, s0, lp)[0]) for lp in guesses.objective_loops(pb, s0, 1000)]
+    assert moves and min(moves) > 0
+    assert any(guesses.displacement(pb, s0, lp.scaled(0.45))[0] < 0 for lp in candidates)  # there were backward ones to drop
+
+
 def test_mirror_images_of_loops_are_dropped_only_where_the_objective_is_symmetric():
     """A loop's mirror image ends in the mirrored gait: a repeated start only if the mirror keeps the objective."""
     from gaitopt import _guesses as guesses
