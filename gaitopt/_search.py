@@ -167,8 +167,7 @@ def screen(coarse: "_Stage", g_c: np.ndarray, target: np.ndarray) -> tuple[list[
     s0 = pb.nominal_start
     loops = guesses.symmetric_closure(pb, guesses.ranked_loops(pb, s0, g_c, ALL_LOOPS))
     found = []
-    for loop in loops:
-        a = coarse.run(coarse.solver, loop.label, coarse.guess_from_loop(loop, s0), p)
+    for loop, a in zip(loops, coarse.run_all([(loop.label, coarse.guess_from_loop(loop, s0)) for loop in loops], p)):
         if a.converged:
             shapes, poses, T, _ = tr.unpack(a.x)
             d = coarse.discretisation

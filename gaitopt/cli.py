@@ -7,7 +7,7 @@ import os
 import sys
 import textwrap
 from pathlib import Path
-from typing import Sequence, TextIO
+from typing import Any, Sequence, TextIO
 
 import numpy as np
 
@@ -16,7 +16,7 @@ from .controllability import controllability
 from .errors import GaitoptError, InputError, PlanningError, UncontrollableError
 from .flow import Flow, FlowComparison
 from .gait import Gait
-from .limits import check_model_scales
+from .limits import MAX_THREADS, check_model_scales
 from ._arithmetic import parse_number
 
 EPILOG_MODELS = "example:\n  gaitopt models"
@@ -196,18 +196,23 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     from .problem_file import load_problem, solve_problem
 
     problem = load_problem(args.file)
+    if not 1 <= args.threads <= MAX_THREADS:
+        raise InputError(f"--threads must be between 1 and {MAX_THREADS}, got {args.threads}")
     check_outputs(
         [("--json", args.json, None), ("--plot", args.plot, _figure_types() if args.plot else None),
          ("--animate", args.animate, None)],  # its type: plot.check_animation_path
         inputs=[args.file],
     )
-    live = not args.quiet and problem.prescribed is None  # a prescribed gait runs no IPOPT
+    live = not args.quiet and problem.prescribed is None and args.threads == 1  # a prescribed gait runs no IPOPT; threads report no progress
     if not args.quiet:
         verb = "simulating" if problem.prescribed is not None else "planning"
         print(f"{verb} {problem.path}: {problem.description or problem.model}", flush=True)
     progress = _StartProgress(sys.stderr) if live else None
     try:
-        gait = solve_problem(problem, throw=False, **({} if progress is None else {"progress": progress}))
+        overrides: dict[str, Any] = {} if progress is None else {"progress": progress}
+        if args.threads != 1 and problem.prescribed is None:
+            overrides["threads"] = args.threads
+        gait = solve_problem(problem, throw=False, **overrides)
     finally:
         if progress is not None:
             progress.close()
@@ -414,6 +419,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--animate", metavar="GIF", help="write an animation (.gif, or .mp4 with ffmpeg)")
     p.add_argument("--json", metavar="OUT", help="save the gait as JSON (for gaitopt verify)")
     p.add_argument("--quiet", action="store_true", help="no live IPOPT progress line")
+    p.add_argument("--threads", type=int, default=1, metavar="N",
+                   help="run up to N of the search's IPOPT starts at once (default 1; N > 1 shows no progress line)")
     p.set_defaults(func=_cmd_plan)
 
     p = sub.add_parser("verify", help="re-integrate a saved gait and report its errors", epilog=EPILOG_VERIFY, formatter_class=raw)

@@ -83,7 +83,8 @@ def _limits() -> list[str]:
     rows = [
         ("`gait.cycles`", limits.MAX_CYCLES), ("`discretisation.intervals`", limits.MAX_INTERVALS),
         ("`discretisation.degree`", limits.MAX_DEGREE), ("`discretisation.starts`", limits.MAX_STARTS),
-        ("`discretisation.refine`", limits.MAX_REFINE), ("links of an N-link swimmer (`n`, `link_lengths`)", limits.MAX_LINKS),
+        ("`discretisation.refine`", limits.MAX_REFINE), ("`gaitopt plan --threads` (the API's `threads`)", limits.MAX_THREADS),
+        ("links of an N-link swimmer (`n`, `link_lengths`)", limits.MAX_LINKS),
         ("values of one sweep axis", limits.MAX_AXIS_VALUES), ("tasks of one sweep", limits.MAX_TASKS),
         ("size of a problem or sweep file (bytes)", limits.MAX_FILE_BYTES),
         ("size of a gait file (bytes)", limits.MAX_GAIT_FILE_BYTES),

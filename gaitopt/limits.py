@@ -17,6 +17,7 @@ MAX_CYCLES = 1000  # gait cycles K (verification integrates every cycle)
 MAX_INTERVALS = 2000  # collocation intervals N of one cycle
 MAX_DEGREE = 9  # collocation degree d
 MAX_STARTS = 64  # initial loops of one solve
+MAX_THREADS = 64  # IPOPT runs of one solve at once
 MAX_REFINE = 4  # mesh refinements (each may triple N: gaitopt.planner.refined_mesh)
 MAX_LINKS = 16  # links of an N-link swimmer
 MAX_AXIS_VALUES = 10_000  # values of one sweep axis
@@ -34,6 +35,7 @@ LIMITS = {
     "intervals": MAX_INTERVALS,
     "degree": MAX_DEGREE,
     "starts": MAX_STARTS,
+    "threads": MAX_THREADS,
     "refine": MAX_REFINE,
     "n": MAX_LINKS,
 }

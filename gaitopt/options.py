@@ -117,6 +117,12 @@ class SolverOptions:
         Extra IPOPT options (e.g. ``{"max_iter": 1000}``), checked before anything is built
         (:func:`gaitopt.ipopt_options.check_solver_options`); any IPOPT option is accepted, and
         the caller is responsible for options that name files or libraries.
+    threads
+        How many independent IPOPT runs (a search's starts: the coarse screen's loops, the
+        efficiency's loops, the best-ranked loops) run at once, each in its own thread and
+        with its own solver instance. Results do not depend on it: every run is the same as
+        one after another. The default is 1. Not with ``progress``, which reports one run at
+        a time.
     search
         The global search of a solve without a warm start (:class:`gaitopt._optimality.Search`):
         ``"screen"`` (default) solves every candidate loop on a coarse mesh and refines the
@@ -137,13 +143,14 @@ class SolverOptions:
     check_controllability: bool = True
     ipopt: Mapping[str, Any] = field(default_factory=dict)
     search: Search = Search.SCREEN
+    threads: int = 1
 
     def __post_init__(self) -> None:
         try:
             object.__setattr__(self, "search", Search(self.search))
         except ValueError:
             raise InputError(f"unknown search {self.search!r}; accepted: {', '.join(s.value for s in Search)}") from None
-        for name, minimum in (("starts", 1), ("refine", 0)):  # the documented limits, for the API as for files
+        for name, minimum in (("starts", 1), ("refine", 0), ("threads", 1)):  # the documented limits, for the API as for files
             value = check_integer(name, getattr(self, name), minimum)
             check_limit(name, value)
             object.__setattr__(self, name, value)
@@ -157,5 +164,7 @@ class SolverOptions:
             raise InputError(f"check_controllability must be True or False, got {self.check_controllability!r}")
         if not (isinstance(self.progress, bool) or callable(self.progress)):
             raise InputError(f"progress must be True, False or a callable f(iteration, objective, infeasibility), got {self.progress!r}")
+        if self.progress is not False and self.threads > 1:
+            raise InputError(f"progress reports one IPOPT run at a time: pass threads=1 (got threads={self.threads}) or progress=False")
         # issue 16: names, types and ranges checked now (IPOPT's own check), and the linear solver loaded
         object.__setattr__(self, "ipopt", MappingProxyType(check_solver_options(self.ipopt)))

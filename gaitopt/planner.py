@@ -14,7 +14,10 @@ The path of a planning call, from :func:`plan` to the verified :class:`~gaitopt.
 from __future__ import annotations
 
 import heapq
+import queue
+import threading
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, fields
 from typing import Any, Mapping, Sequence
 
@@ -66,12 +69,15 @@ _WARM: dict[str, Any] = {
 # forward gaits (transverse pinned), from N = 40: sliding, adaptive 300 iterations to a
 # violation of 0.58 from a start violating 2.7e-5, monotone from mu = 1e-4 / 1e-6: 70 / 45
 # iterations; stretching, two refinements, 1e-4: a spurious optimum that no longer
-# converges, 1e-6: verified on 177 intervals. An energy to a target keeps the default
+# converges, 1e-6: verified on 177 intervals. From 1e-7 the same optima took fewer
+# iterations (the efficiency's re-solves, forward loops only: stretching 63 + 134 against
+# 57 + 292, sliding 69 against 111, telescopic 56 against 85, growing 19 against 28);
+# from 1e-8 or 1e-9 growing's ended 0.04% lower. An energy to a target keeps the default
 # barrier first (measured: monotone made growing's re-solves in benchmarks/plan_speed.py
 # take 30 instead of 22 iterations, on a mesh of 54 instead of 46 intervals); either way
 # the other barrier is the fallback. Multipliers do not carry over to the new mesh, so
 # this is not _WARM.
-_REFINE: dict[str, Any] = {"mu_strategy": "monotone", "mu_init": 1e-6}
+_REFINE: dict[str, Any] = {"mu_strategy": "monotone", "mu_init": 1e-7}
 # Secant predictor of a warm start: used when the new target continues the last step (the
 # cosine of the two steps at least _SECANT_MIN_COS, at most _SECANT_MAX_STEP times as long).
 _SECANT_MIN_COS = 0.9
@@ -79,15 +85,13 @@ _SECANT_MAX_STEP = 1.5
 _CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
 
-class _Progress(ca.Callback):
-    """IPOPT iteration callback: reports (iteration, objective, constraint violation)."""
+class _IterationCallback(ca.Callback):
+    """An IPOPT iteration callback (``nlpsol``'s ``iteration_callback``): :meth:`eval` returns 1 to stop IPOPT."""
 
-    def __init__(self, nx: int, ng: int, np_: int, lbg: np.ndarray, ubg: np.ndarray, report: ProgressCallback) -> None:
+    def __init__(self, name: str, nx: int, ng: int, np_: int) -> None:
         ca.Callback.__init__(self)
         self.nx, self.ng, self.np_ = nx, ng, np_
-        self.lbg, self.ubg, self.report = lbg, ubg, report
-        self.iteration = 0
-        self.construct("progress", {})
+        self.construct(name, {})
 
     def get_n_in(self) -> int:
         return ca.nlpsol_n_out()
@@ -106,12 +110,32 @@ class _Progress(ca.Callback):
         size = {"f": 1, "x": self.nx, "lam_x": self.nx, "g": self.ng, "lam_g": self.ng, "p": self.np_, "lam_p": self.np_}[name]
         return ca.Sparsity.dense(size, 1)
 
+
+class _Progress(_IterationCallback):
+    """Reports (iteration, objective, constraint violation) of every IPOPT iteration."""
+
+    def __init__(self, nx: int, ng: int, np_: int, lbg: np.ndarray, ubg: np.ndarray, report: ProgressCallback) -> None:
+        self.lbg, self.ubg, self.report = lbg, ubg, report
+        self.iteration = 0
+        super().__init__("progress", nx, ng, np_)
+
     def eval(self, arg: Sequence[Any]) -> list[Any]:
         g = np.asarray(arg[ca.nlpsol_out().index("g")]).ravel()
         viol = float(np.max(np.maximum(self.lbg - g, 0) + np.maximum(g - self.ubg, 0), initial=0.0))
         self.report(self.iteration, float(arg[ca.nlpsol_out().index("f")]), viol)
         self.iteration += 1
         return [0]
+
+
+class _StopWhen(_IterationCallback):
+    """Stops IPOPT at its next iteration once ``event`` is set (a run in a thread, which SIGINT does not reach)."""
+
+    def __init__(self, nx: int, ng: int, np_: int, event: threading.Event) -> None:
+        self.event = event
+        super().__init__("stop_when", nx, ng, np_)
+
+    def eval(self, arg: Sequence[Any]) -> list[Any]:
+        return [1 if self.event.is_set() else 0]
 
 
 def print_progress(iteration: int, objective: float, violation: float) -> None:
@@ -243,6 +267,8 @@ class _Stage:
         self.solver = self._make_solver({})
         self.warm_solvers: dict[int, ca.Function] = {}  # by the decade of the objective's scaling
         self._refine_solver: ca.Function | None = None
+        self._thread_solvers: list[tuple[ca.Function, _StopWhen]] = []  # one per thread of run_all
+        self._stop = threading.Event()  # set: the runs of run_all stop
         self.forget()
         self.build_time = time.perf_counter() - t0
 
@@ -258,7 +284,7 @@ class _Stage:
         self.prev, self.prev_g_c = self.last, self.last_g_c
         self.last, self.last_g_c = attempt, g_c
 
-    def _make_solver(self, start_options: Mapping[str, Any]) -> ca.Function:
+    def _make_solver(self, start_options: Mapping[str, Any], iteration_callback: ca.Callback | None = None) -> ca.Function:
         # precedence: the user's options, then the kind of start's (_WARM, _REFINE), then gaitopt's defaults
         opts = {**_IPOPT_DEFAULTS, **start_options, **self.options.ipopt}
         # every derivative is supplied (none is taken through a compiled function, hence
@@ -268,8 +294,9 @@ class _Stage:
         if self._hessian is not None:
             nlp_opts["hess_lag"] = self._hessian
             nlp_opts["grad_f"] = self._gradient
-        if self._progress is not None:
-            nlp_opts["iteration_callback"] = self._progress
+        callback = self._progress if iteration_callback is None else iteration_callback
+        if callback is not None:
+            nlp_opts["iteration_callback"] = callback
         return ca.nlpsol("gait", "ipopt", self.transcription.solver_nlp, nlp_opts)
 
     def warm_solver(self, decade: int) -> ca.Function:
@@ -290,13 +317,16 @@ class _Stage:
             self._refine_solver = self._make_solver(_REFINE)
         return self._refine_solver
 
-    def run(self, solver: ca.Function, label: str, x0: np.ndarray, p: np.ndarray, lam_x: Any = 0, lam_g: Any = 0) -> _Attempt:
-        """One IPOPT run from ``x0`` (with multipliers for a warm start)."""
+    def run(
+        self, solver: ca.Function, label: str, x0: np.ndarray, p: np.ndarray, lam_x: Any = 0, lam_g: Any = 0, in_thread: bool = False
+    ) -> _Attempt:
+        """One IPOPT run from ``x0`` (with multipliers for a warm start); ``in_thread``: a worker of :meth:`run_all`."""
         tr = self.transcription
         if self._progress is not None:
             self._progress.iteration = 0
         t = time.perf_counter()
-        out = interrupt.call(solver, x0=x0, p=p, lbx=tr.lbx, ubx=tr.ubx, lbg=tr.lbg, ubg=tr.ubg, lam_x0=lam_x, lam_g0=lam_g)
+        args = dict(x0=x0, p=p, lbx=tr.lbx, ubx=tr.ubx, lbg=tr.lbg, ubg=tr.ubg, lam_x0=lam_x, lam_g0=lam_g)
+        out = solver(**args) if in_thread else interrupt.call(solver, **args)  # SIGINT reaches the main thread only
         elapsed = time.perf_counter() - t
         st = solver.stats()
         g = np.asarray(out["g"]).ravel()
@@ -312,6 +342,45 @@ class _Stage:
             viol,
             elapsed,
         )
+
+    def run_all(self, starts: Sequence[tuple[str, np.ndarray]], p: np.ndarray) -> list[_Attempt]:
+        """Runs of the default solver from each ``(label, x0)``, in order; up to ``options.threads`` at once.
+
+        CasADi releases the GIL while IPOPT runs, so the runs overlap; an ``nlpsol`` must not
+        be called from two threads at once, so each thread takes its own instance (they share
+        the derivative functions). Each run is the same as it would be alone. On Ctrl-C the
+        main thread stops the running ones at their next iteration (IPOPT in a thread does
+        not see the signal) and drops the rest.
+        """
+        threads = min(self.options.threads, len(starts))
+        if threads <= 1:
+            return [self.run(self.solver, label, x0, p) for label, x0 in starts]
+        tr = self.transcription
+        while len(self._thread_solvers) < threads:
+            stop = _StopWhen(tr.layout.n_x, tr.lbg.size, tr.layout.n_p, self._stop)
+            self._thread_solvers.append((self._make_solver({}, stop), stop))  # the callback must outlive its solver
+        free: queue.SimpleQueue[ca.Function] = queue.SimpleQueue()
+        for solver, _ in self._thread_solvers[:threads]:
+            free.put(solver)
+
+        def work(label: str, x0: np.ndarray) -> _Attempt:
+            solver = free.get()
+            try:
+                return self.run(solver, label, x0, p, in_thread=True)
+            finally:
+                free.put(solver)
+
+        interrupt.install()
+        self._stop.clear()
+        pool = ThreadPoolExecutor(threads, thread_name_prefix="gaitopt-ipopt")
+        try:
+            futures = [pool.submit(work, label, x0) for label, x0 in starts]
+            return [f.result() for f in futures]
+        except BaseException:  # Ctrl-C (raised in this thread) or a failed run: stop the running ones at their next iteration
+            self._stop.set()
+            raise
+        finally:
+            pool.shutdown(wait=True, cancel_futures=True)
 
     def report(self, a: _Attempt) -> StartReport:
         """The typed record of a run."""
@@ -474,6 +543,8 @@ class Planner:
           moves its kinks, so a second refinement looks at its own defects again (halving every
           interval instead was measured to fail where this passes: stretching's most efficient
           forward gait failed with a pose error of 5.4e-6 on 180 intervals).
+        * ``threads``: how many independent runs (a search's starts) overlap, each in its own
+          thread (default 1; the results do not depend on it). Not with ``progress``.
         * ``compile``: evaluate the per-interval functions as compiled C (``gaitopt._compiled``):
           IPOPT iterations about twice as fast, for seconds of compiling once per model and
           discretisation (cached on disk). Needs a C compiler and a fixed duration.
@@ -647,8 +718,7 @@ class Planner:
                 screen = _search.screen_symmetric(self._coarse_stage(), g_c, g_star)
             else:
                 screen = _search.screen(self._coarse_stage(), g_c, g_star)
-            for f in _search.to_refine(screen[0], count):
-                attempts.append(stage.run(stage.solver, f"{f.label} (screened)", stage.guess_from_gait(f.gait), p))
+            attempts += stage.run_all([(f"{f.label} (screened)", stage.guess_from_gait(f.gait)) for f in _search.to_refine(screen[0], count)], p)
             if any(a.converged for a in attempts):
                 count = 0
         if count > 0:  # no global search, or nothing of it converged: the best-ranked loops
@@ -668,8 +738,7 @@ class Planner:
                 # at up to 6x the time.
                 loops = guesses.objective_loops(pb, s0, _search.ALL_LOOPS)
                 screen = ([], len(loops))
-            for loop in loops:
-                attempts.append(stage.run(stage.solver, loop.label, stage.guess_from_loop(loop, s0), p))
+            attempts += stage.run_all([(loop.label, stage.guess_from_loop(loop, s0)) for loop in loops], p)
         if not attempts:  # issue 16: no loop from the brackets (e.g. the scallop, controllability unchecked)
             raise PlanningError(f"no initial loop reaches towards {tuple(g_c)}: the brackets at s0 vanish (see gaitopt.controllability)")
         return attempts, screen

@@ -59,6 +59,16 @@ def test_plan_shows_progress_unless_quiet(capsys):
     assert "IPOPT iteration" in capsys.readouterr().err
 
 
+def test_plan_with_threads_prints_no_progress_and_refuses_zero(capsys):
+    problem = str(ROOT / "problems/purcell_forward.toml")
+    assert main(["plan", problem, "--threads", "2"]) == 0
+    captured = capsys.readouterr()
+    assert "IPOPT iteration" not in captured.err and "status        optimal" in captured.out
+    assert main(["plan", problem, "--threads", "0"]) == 2
+    captured = capsys.readouterr()
+    assert captured.err.strip() == "gaitopt: error: --threads must be between 1 and 64, got 0" and captured.out == ""
+
+
 def test_failures_are_one_line_without_traceback(tmp_path, capsys):
     assert main(["plan", str(ROOT / "problems/scallop_forward.toml"), "--quiet"]) == 1
     err = capsys.readouterr().err.strip()

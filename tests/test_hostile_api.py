@@ -97,7 +97,7 @@ def test_file_bounds_outside_the_model_are_refused(tmp_path, capsys, line):
 
 
 @pytest.mark.parametrize(
-    "option, value", [("intervals", 10**6), ("cycles", 10**6), ("starts", 1000), ("refine", 100)]
+    "option, value", [("intervals", 10**6), ("cycles", 10**6), ("starts", 1000), ("refine", 100), ("threads", 1000)]
 )
 def test_the_documented_size_limits_hold_for_the_api(option, value):
     with pytest.raises(errors.InputError, match=rf"{option} = {value} is above the limit \d+ \(gaitopt.limits\)"):

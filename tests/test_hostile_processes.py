@@ -145,6 +145,23 @@ def test_ctrl_c_stops_a_plan_exits_130_and_writes_nothing(tmp_path):
     assert "converged" not in proc.stdout() and not out.exists()
 
 
+def test_ctrl_c_stops_a_plan_whose_starts_run_in_threads(tmp_path):
+    """SIGINT reaches the main thread only: it stops the runs in the other threads at their next iteration."""
+    problem = write(tmp_path, SLOW_PLAN)
+    out = tmp_path / "g.json"
+    proc = Proc("plan", problem, "--json", out, "--threads", 2)
+    try:
+        wait_for(lambda: "planning" in proc.stdout())
+        time.sleep(1.0)  # into the search
+        proc.ctrl_c()
+        code = proc.wait()
+    finally:
+        proc.kill()
+    err = proc.stderr()
+    assert code == 130 and err.strip().splitlines()[-1] == "gaitopt: interrupted", (code, err)
+    assert "Traceback" not in err and "KeyboardInterrupt" not in err and not out.exists()
+
+
 @pytest.mark.parametrize("workers", [1, 2])
 def test_ctrl_c_stops_a_sweep_records_nothing_false_and_resume_completes(serial, tmp_path, workers):
     spec = write(tmp_path, SWEEP, "s.toml")

@@ -264,6 +264,21 @@ def test_progress_reports_each_iteration():
 
 
 @pytest.mark.parametrize(
+    "options",
+    [dict(), dict(objective="efficiency", direction=(1.0, 0.0, 0.0), transverse="zero", refine=0)],
+    ids=["screen", "efficiency-loops"],
+)
+def test_threads_give_the_same_runs_and_gait(options):
+    """Each thread has its own IPOPT instance: every run, and so the answer, is the one of a serial search."""
+    target = None if options else (0.02, 0.0, 0.0)
+    serial, threaded = (plan(models.purcell(), target, intervals=16, threads=n, throw=False, **options) for n in (1, 2))
+    assert serial.optimality.candidates > 2 and serial.succeeded
+    assert [(r.label, r.iterations, r.objective) for r in threaded.solver.runs] == [(r.label, r.iterations, r.objective) for r in serial.solver.runs]
+    np.testing.assert_array_equal(threaded.node_shapes, serial.node_shapes)
+    assert threaded.optimality == serial.optimality
+
+
+@pytest.mark.parametrize(
     "kwargs, match",
     [
         (dict(objective="speed"), "unknown objective 'speed'; accepted: energy, effort, time"),
@@ -279,6 +294,8 @@ def test_progress_reports_each_iteration():
         (dict(max_rate=-1), "max_rate must be a positive"),
         (dict(lower=(0.0, 0.0), upper=(0.0, 1.0)), "lower < upper"),
         (dict(compile="yes"), "compile must be True or False"),
+        (dict(threads=0), "threads must be an integer >= 1"),
+        (dict(threads=2, progress=True), r"progress reports one IPOPT run at a time: pass threads=1 \(got threads=2\)"),
         (dict(compile=True, objective="time", duration=(0.5, 2.0), max_rate=1.0), "compile=True needs a fixed duration"),
     ],
 )
