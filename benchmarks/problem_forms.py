@@ -7,7 +7,8 @@
    speed ``d / T``, energy per cycle, the final mesh (every plan starts from the default 40
    intervals and refines where verification asks for it), and the loop's size: its metric length
    ``L = int sqrt(u^T M u) dt`` and its extent (the largest range of a shape variable, as a
-   fraction of that variable's bound span).
+   fraction of that variable's bound span). Each plan is timed once serially and once with
+   ``threads=THREADS``, as ratios to the main problem timed the same way (the goal: <= 3).
 2. Figure: efficiency against metric length for Purcell's, the sliding and the stretching swimmer:
    the energy-optimal forward gaits to a row of distances (each a feasible gait of the
    efficiency problem), with the efficiency optimum marked.
@@ -39,6 +40,7 @@ FIGURE_MODELS = ("purcell", "sliding", "stretching")
 FRACTIONS = np.linspace(0.15, 1.6, 7)  # distances of the energy-optimal family, in units of the efficiency optimum's
 NEW_PROBLEMS = ("purcell_most_efficient", "stretching_fastest_turn", "purcell_free_stroke")
 REPEATS = 3
+THREADS = 2  # this machine's cores
 
 
 def metric_length(gait: gaitopt.Gait, samples: int = 2001) -> float:
@@ -74,7 +76,8 @@ def row(name: str, form: str, gait: gaitopt.Gait, seconds: float) -> dict:
     }
 
 
-def table_rows() -> list[dict]:
+def table_rows(reference: dict) -> list[dict]:
+    """Every plan twice, serial and with ``threads=THREADS``; ratios to the main problem timed the same way."""
     rows = []
     for name in models.available():
         sw = models.create(name)
@@ -87,7 +90,14 @@ def table_rows() -> list[dict]:
             t = time.perf_counter()
             gait = gaitopt.plan(sw, None, direction=FORWARD, transverse="zero", throw=False, **options)
             rows.append(row(name, form, gait, time.perf_counter() - t))
-            print(f"  {name:11s} {form:18s} {rows[-1]['status']:20s} efficiency {rows[-1]['efficiency']:.4g}  speed {rows[-1]['speed']:.4g}", flush=True)
+            t = time.perf_counter()
+            threaded = gaitopt.plan(sw, None, direction=FORWARD, transverse="zero", throw=False, threads=THREADS, **options)
+            rows[-1]["seconds_threads"] = time.perf_counter() - t
+            rows[-1]["threads_same"] = bool(threaded.status == gait.status and threaded.efficiency(FORWARD) == rows[-1]["efficiency"])
+            rows[-1]["ratio"] = rows[-1]["seconds"] / reference["seconds"]
+            rows[-1]["ratio_threads"] = rows[-1]["seconds_threads"] / reference["seconds_threads"]
+            print(f"  {name:11s} {form:18s} {rows[-1]['status']:20s} efficiency {rows[-1]['efficiency']:.4g}  speed {rows[-1]['speed']:.4g}"
+                  f"  {rows[-1]['seconds']:.2f} s ({rows[-1]['ratio']:.2f}x), threads {rows[-1]['seconds_threads']:.2f} s", flush=True)
     return rows
 
 
@@ -108,18 +118,19 @@ def figure_data() -> dict:
     return data
 
 
-def timed_problem(stem: str) -> tuple[float, gaitopt.Gait]:
+def timed_problem(stem: str, threads: int = 1) -> tuple[float, gaitopt.Gait]:
     times, gait = [], None
     for _ in range(REPEATS):
         t = time.perf_counter()
-        gait = gaitopt.solve_problem(ROOT / "problems" / f"{stem}.toml")
+        gait = gaitopt.solve_problem(ROOT / "problems" / f"{stem}.toml", threads=threads)
         times.append(time.perf_counter() - t)
     return float(np.median(times)), gait
 
 
 def speed_goal() -> dict:
     reference, _ = timed_problem("stretching_forward")
-    out = {"reference": {"problem": "stretching_forward", "seconds": reference}, "problems": []}
+    threaded, _ = timed_problem("stretching_forward", THREADS)
+    out = {"reference": {"problem": "stretching_forward", "seconds": reference, "seconds_threads": threaded}, "problems": []}
     for stem in NEW_PROBLEMS:
         seconds, gait = timed_problem(stem)
         out["problems"].append({"problem": stem, "seconds": seconds, "ratio": seconds / reference, "status": gait.status.value})
@@ -141,14 +152,20 @@ def write(rows: list[dict], fig: dict, speed: dict) -> None:
         f"parameters and bounds; forward = direction (1, 0, 0) with transverse='zero'; fastest under |u_i| <= {RATE:g}.",
         "Efficiency = d / sqrt(E T); metric length = int sqrt(u^T M u) dt; extent = largest range of a shape",
         "variable over its bound span. Every plan starts on the default 40 intervals; N is the final mesh.",
+        f"Time: one plan, build included; ratio: to the main problem `problems/{speed['reference']['problem']}.toml`",
+        f"({speed['reference']['seconds']:.2f} s, a median of {REPEATS}) in this run (goal <= 3). The last two columns: the",
+        f"same plan with `threads={THREADS}`, and its ratio to the main problem with `threads={THREADS}`",
+        f"({speed['reference']['seconds_threads']:.2f} s); every threaded plan found the same gait: "
+        f"{'yes' if all(r['threads_same'] for r in rows) else 'NO'}.",
         "",
-        "| model | gait | status | efficiency | speed | energy | metric length | extent | N | plan time (s) |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        f"| model | gait | status | efficiency | speed | energy | metric length | extent | N | time (s) | ratio | threads={THREADS} (s) | ratio |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         lines.append(
             f"| {r['model']} | {r['form']} | {r['status']} | {r['efficiency']:.4g} | {r['speed']:.4g} | {r['energy']:.4g} | "
-            f"{r['metric_length']:.4g} | {r['extent']:.3f} | {r['intervals']} | {r['seconds']:.2f} |"
+            f"{r['metric_length']:.4g} | {r['extent']:.3f} | {r['intervals']} | {r['seconds']:.2f} | {r['ratio']:.2f} | "
+            f"{r['seconds_threads']:.2f} | {r['ratio_threads']:.2f} |"
         )
     lines += ["", "## Efficiency against loop size (the figure)", ""]
     for name, d in fig.items():
@@ -189,12 +206,12 @@ def write(rows: list[dict], fig: dict, speed: dict) -> None:
 
 
 def main() -> None:
+    print("speed goal: the main problem and the problem files", flush=True)
+    speed = speed_goal()
     print("table: most efficient and fastest forward gaits", flush=True)
-    rows = table_rows()
+    rows = table_rows(speed["reference"])
     print("figure: efficiency against loop size", flush=True)
     fig = figure_data()
-    print("speed goal", flush=True)
-    speed = speed_goal()
     write(rows, fig, speed)
     print((OUT / "problem_forms.md").read_text())
 

@@ -665,7 +665,10 @@ class Planner:
             # the mesh proved too coarse: solve again on a refined one, from this candidate
             stage.remember(chosen.attempt, g_c)  # the best warm start on this mesh
             initial_guess, count = stage.gait(chosen, None), 1
-            stage = self._refine(stage, initial_guess)
+            try:
+                stage = self._refine(stage, initial_guess)
+            except RuntimeError:  # CVODES gave up on the failed gait's intervals (Ctrl-C is a KeyboardInterrupt): report its failed verification
+                break
             refinements += 1
             build_time += stage.build_time
         if chosen.status is Status.OPTIMAL:

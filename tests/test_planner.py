@@ -220,6 +220,22 @@ def test_refinement_is_local_to_the_kinks(tmp_path):
     assert verify(again).pose_error == g.verification.pose_error
 
 
+def test_an_integrator_failure_while_refining_is_a_failed_verification(monkeypatch):
+    """CVODES giving up on the failed gait's intervals ends the refinement; the gait keeps its failed status."""
+    from gaitopt import planner as planner_module
+
+    def give_up(gait):
+        raise RuntimeError("CVODES: the corrector convergence test failed repeatedly")
+
+    monkeypatch.setattr(planner_module, "interval_defects", give_up)
+    sw = models.sliding()
+    target = (0.05 * sw.length_scale, 0.0, 0.0)  # fails verification on 40 intervals (see above)
+    g = plan(sw, target, starts=1, throw=False)
+    assert g.status is Status.VERIFICATION_FAILED and g.intervals == 40
+    with pytest.raises(errors.PlanningError, match="verification"):
+        plan(sw, target, starts=1)
+
+
 def test_refined_mesh_and_mesh_validation():
     from gaitopt.planner import refined_mesh
 
