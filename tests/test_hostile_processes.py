@@ -40,8 +40,10 @@ class Proc:
     """``python -m gaitopt ARGS`` in its own session (so a signal can go to its whole group, as Ctrl-C does)."""
 
     def __init__(self, *args):
+        # a test run in a shell's background job inherits SIGINT ignored: give the child Ctrl-C back
         self.p = subprocess.Popen([sys.executable, "-m", "gaitopt", *map(str, args)], cwd=ROOT, stdout=subprocess.PIPE,
-                                  stderr=subprocess.PIPE, text=True, start_new_session=True)
+                                  stderr=subprocess.PIPE, text=True, start_new_session=True,
+                                  preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
         self.out, self.err = [], []
         self._threads = [threading.Thread(target=self._drain, args=(s, b), daemon=True)
                          for s, b in ((self.p.stdout, self.out), (self.p.stderr, self.err))]
