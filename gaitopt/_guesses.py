@@ -63,6 +63,11 @@ class Loop:
         """The image under ``sym`` of this loop through a start ``s0`` that ``sym`` fixes (``s - s0`` maps by ``P``)."""
         return Loop(f"{self.label} {sym.label}", self.a @ sym.P.T, self.b @ sym.P.T, self.radius)
 
+    def reversed(self) -> "Loop":
+        """``s(-phi)``: the same loop run backwards, through ``s0`` at ``phi = 0``; it moves by exactly ``g^-1``
+        (the steps of :func:`displacement` are the inverse ones, in reverse order)."""
+        return Loop(f"{self.label}, reversed", self.a, -self.b, self.radius)
+
     def vector(self) -> np.ndarray:
         """The scaled coefficients in one vector: equal vectors are the same loop."""
         return np.concatenate([self.a.ravel(), self.b.ravel()]) * self.radius
@@ -190,13 +195,15 @@ def objective_loops(pb: PlanningProblem, s0: np.ndarray, count: int) -> list[Loo
     cheap simulation, and for the efficiency ``d / L`` with ``L`` the metric length of the
     loop (the efficiency of the loop run at constant power).
 
-    For the efficiency, loops that move against the direction (``d <= 0``) are dropped while
-    any loop moves along it. Every circle comes in both orientations, and the other
-    orientation is the same loop run backwards, which moves by ``g^-1``. A backward start
-    must first shrink to nothing and then grow the other way. On the six library models
-    (forward, transverse pinned), dropping these starts left five optima the same, and
-    stretching's 0.1% lower (0.1278 against 0.1280, a neighbouring optimum). It cut the
-    efficiency search by 1.1-3.2x; ``benchmarks/problem_forms.py`` times it.
+    For the efficiency, a loop that moves against the direction (``d <= 0``) is replaced by
+    its reversal (:meth:`Loop.reversed`, which moves by ``g^-1``), and loops that move along
+    it in neither sense (e.g. not at all) are dropped while any loop does; repeats are
+    dropped. A backward start must first shrink to nothing and then grow the other way; for
+    a circle the reversal is the circle of the other orientation, already a candidate.
+    Without the backward starts, the six library models (forward, transverse pinned) kept
+    five optima and found stretching's 0.1% lower (0.1278 against 0.1280, a neighbouring
+    optimum), with the efficiency search 1.1-3.2x faster (``benchmarks/problem_forms.py``
+    times it).
     """
     sw = pb.swimmer
     w = None if pb.direction is None else np.asarray(pb.direction, float)
@@ -204,6 +211,18 @@ def objective_loops(pb: PlanningProblem, s0: np.ndarray, count: int) -> list[Loo
     phi = (np.arange(_STEPS) + 0.5) * (2 * np.pi / _STEPS)
     bounded = np.isfinite(pb.max_rate)
     radii = (_MAX_RADIUS, _MAX_RADIUS / 2) if pb.objective == "efficiency" else (_MAX_RADIUS,)
+
+    def score(loop: Loop) -> float:
+        """``d`` of one traversal, per metric length ``L`` for the efficiency."""
+        g = displacement(pb, s0, loop)
+        d = float(np.hypot(g[0], g[1])) if w is None else float(w @ g)
+        if pb.objective != "efficiency":
+            return d
+        shapes, rates = loop.shape(s0, phi), loop.rate(phi)
+        M = np.asarray(sw.metric_function.map(_STEPS)(shapes.T)).T.reshape(_STEPS, sw.n_shape, sw.n_shape)
+        length = float(np.sum(np.sqrt(np.maximum(np.einsum("si,sij,sj->s", rates, M, rates), 0.0)))) * (2 * np.pi / _STEPS)
+        return d / length if length > 0 else -np.inf
+
     scored = []
     for k, base in enumerate(candidate_loops(pb, s0, aim / np.linalg.norm(aim))):
         for radius in radii:
@@ -216,23 +235,20 @@ def objective_loops(pb: PlanningProblem, s0: np.ndarray, count: int) -> list[Loo
                     versions = [Loop(f"{loop.label}, within the rate bound", shrunk.a, shrunk.b, shrunk.radius)]
                     if pb.objective == "displacement":
                         versions.append(Loop(f"{loop.label}, full size", loop.a, loop.b, loop.radius))
-            g = displacement(pb, s0, versions[0])
-            d = float(np.hypot(g[0], g[1])) if w is None else float(w @ g)
-            if pb.objective == "efficiency":
-                shapes, rates = versions[0].shape(s0, phi), versions[0].rate(phi)
-                M = np.asarray(sw.metric_function.map(_STEPS)(shapes.T)).T.reshape(_STEPS, sw.n_shape, sw.n_shape)
-                length = float(np.sum(np.sqrt(np.maximum(np.einsum("si,sij,sj->s", rates, M, rates), 0.0)))) * (2 * np.pi / _STEPS)
-                d = d / length if length > 0 else -np.inf
+            d = score(versions[0])
+            reversal = 0
+            if pb.objective == "efficiency" and d <= 0:  # run it backwards instead (see above)
+                versions, d, reversal = [versions[0].reversed()], score(versions[0].reversed()), 1
             for j, version in enumerate(versions):
-                scored.append((-d, j, k, version))
+                scored.append((-d, j, reversal, k, version))
     if pb.objective == "efficiency" and any(t[0] < 0 for t in scored):
         scored = [t for t in scored if t[0] < 0]  # only the loops that move along the direction
-    scored.sort(key=lambda t: t[:3])
-    return _without_mirror_images(pb, s0, [t[3] for t in scored])[:count]
+    scored.sort(key=lambda t: t[:4])  # a loop before its repeat as another's reversal
+    return _without_mirror_images(pb, s0, [t[4] for t in scored])[:count]
 
 
 def _without_mirror_images(pb: PlanningProblem, s0: np.ndarray, loops: list[Loop]) -> list[Loop]:
-    """``loops`` without those that are the mirror image of an earlier one, for a symmetry of
+    """``loops`` without repeats and without those that are the mirror image of an earlier one, for a symmetry of
     the problem (:func:`symmetries`) that fixes ``s0`` (and a free stroke's end shape) and leaves the maximised objective
     unchanged (weights ``w`` with ``D w = w``; ``|(x, y)|`` under every ``D``): the mirror image
     of a loop ends, exactly, in the mirror image of its gait, with the same objective, so it
@@ -246,7 +262,7 @@ def _without_mirror_images(pb: PlanningProblem, s0: np.ndarray, loops: list[Loop
     ]
     kept: list[Loop] = []
     for loop in loops:
-        images = [loop.mirrored(sym).vector() for sym in syms]
+        images = [loop.vector()] + [loop.mirrored(sym).vector() for sym in syms]
         if not any(np.allclose(im, k.vector(), rtol=0, atol=1e-9) for im in images for k in kept):
             kept.append(loop)
     return kept

@@ -2,7 +2,8 @@
 
 IPOPT returns local minima. The planner's global search (:mod:`gaitopt._search`) solves
 every candidate loop cheaply on a coarse mesh and refines the best few (for the efficiency
-objective: every distinct loop on the full mesh); the evidence records how many distinct
+objective: every distinct forward loop on the full mesh; for the displacement, its best-ranked
+loops); the evidence records how many distinct
 local optima it met and their energies (or maximised values), so a user can see how
 contested the answer was, and, where the symmetric counterparts of the target were
 solved, whether they agreed.
@@ -18,7 +19,7 @@ from typing import Any, Mapping
 class Search(str, Enum):
     """The planner's global search (``Planner(search=...)``)."""
 
-    SCREEN = "screen"  # every candidate loop on a coarse mesh, the best few refined (default); the efficiency: every loop on the full mesh
+    SCREEN = "screen"  # every candidate loop on a coarse mesh, the best few refined (default); the efficiency: every forward loop on the full mesh
     SYMMETRIC = "symmetric"  # the screen, plus the symmetric counterparts of the target, mapped back (as SCREEN without a target)
     NONE = "none"  # the ``starts`` best-ranked loops on the full mesh only
 
@@ -33,7 +34,8 @@ class OptimalityEvidence:
         The search that ran (:class:`Search` value).
     candidates
         Candidate loops tried (on the coarse mesh for the screen of a target; on the full mesh
-        for the target-free objectives, whose search solves every distinct loop).
+        for the target-free objectives: every distinct forward loop for the efficiency, the
+        best-ranked ones for the displacement).
     local_optima
         Distinct local optima found (values differing by more than 0.1%).
     energies

@@ -12,11 +12,12 @@ from typing import Any, Sequence, TextIO
 import numpy as np
 
 from . import _interrupt as interrupt, lie, models, paper
+from .body import check_integer
 from .controllability import controllability
 from .errors import GaitoptError, InputError, PlanningError, UncontrollableError
 from .flow import Flow, FlowComparison
 from .gait import Gait
-from .limits import MAX_THREADS, check_model_scales
+from .limits import check_limit, check_model_scales
 from ._arithmetic import parse_number
 
 EPILOG_MODELS = "example:\n  gaitopt models"
@@ -196,8 +197,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     from .problem_file import load_problem, solve_problem
 
     problem = load_problem(args.file)
-    if not 1 <= args.threads <= MAX_THREADS:
-        raise InputError(f"--threads must be between 1 and {MAX_THREADS}, got {args.threads}")
+    check_limit("threads", check_integer("--threads", args.threads, 1), where="--threads")
     check_outputs(
         [("--json", args.json, None), ("--plot", args.plot, _figure_types() if args.plot else None),
          ("--animate", args.animate, None)],  # its type: plot.check_animation_path

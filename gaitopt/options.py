@@ -121,8 +121,9 @@ class SolverOptions:
         How many independent IPOPT runs (a search's starts: the coarse screen's loops, the
         efficiency's loops, the best-ranked loops) run at once, each in its own thread and
         with its own solver instance. Results do not depend on it: every run is the same as
-        one after another. The default is 1. Not with ``progress``, which reports one run at
-        a time.
+        one after another. The default is 1, the limit 64; with ``progress``, which reports
+        one run at a time, ``threads > 1`` is an ``InputError``. The function evaluations
+        overlap; the IPOPT shipped with CasADi makes MUMPS factorisations take turns.
     search
         The global search of a solve without a warm start (:class:`gaitopt._optimality.Search`):
         ``"screen"`` (default) solves every candidate loop on a coarse mesh and refines the

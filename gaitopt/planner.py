@@ -25,12 +25,13 @@ import casadi as ca
 import numpy as np
 
 from . import _guesses as guesses, _interrupt as interrupt, _search, se2
+from ._callbacks import Progress, StopWhen, print_progress
 from ._optimality import OptimalityEvidence, Search
 from .body import Swimmer, check_integer
 from .controllability import controllability
 from .errors import InputError, PlanningError, UncontrollableError, UnknownNameError
 from .gait import Gait, SolverReport, StartReport, Status, Verification
-from .options import Discretisation, ProgressCallback, SolverOptions
+from .options import Discretisation, SolverOptions
 from .problem import EndCondition, PlanningProblem, cycle_displacement, make_problem, validate_target
 from ._transcription import Transcription
 from .verification import interval_defects, verify_polynomials
@@ -72,8 +73,9 @@ _WARM: dict[str, Any] = {
 # converges, 1e-6: verified on 177 intervals. From 1e-7 the same optima took fewer
 # iterations (the efficiency's re-solves, forward loops only: stretching 63 + 134 against
 # 57 + 292, sliding 69 against 111, telescopic 56 against 85, growing 19 against 28);
-# from 1e-8 or 1e-9 growing's ended 0.04% lower. An energy to a target keeps the default
-# barrier first (measured: monotone made growing's re-solves in benchmarks/plan_speed.py
+# from 1e-8 or 1e-9 growing's ended 0.04% lower. The displacement's re-solves use it too,
+# unmeasured (no fastest gait of benchmarks/problem_forms.py refines). An energy to a
+# target keeps the default barrier first (measured: monotone made growing's re-solves in benchmarks/plan_speed.py
 # take 30 instead of 22 iterations, on a mesh of 54 instead of 46 intervals); either way
 # the other barrier is the fallback. Multipliers do not carry over to the new mesh, so
 # this is not _WARM.
@@ -83,64 +85,6 @@ _REFINE: dict[str, Any] = {"mu_strategy": "monotone", "mu_init": 1e-7}
 _SECANT_MIN_COS = 0.9
 _SECANT_MAX_STEP = 1.5
 _CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
-
-
-class _IterationCallback(ca.Callback):
-    """An IPOPT iteration callback (``nlpsol``'s ``iteration_callback``): :meth:`eval` returns 1 to stop IPOPT."""
-
-    def __init__(self, name: str, nx: int, ng: int, np_: int) -> None:
-        ca.Callback.__init__(self)
-        self.nx, self.ng, self.np_ = nx, ng, np_
-        self.construct(name, {})
-
-    def get_n_in(self) -> int:
-        return ca.nlpsol_n_out()
-
-    def get_n_out(self) -> int:
-        return 1
-
-    def get_name_in(self, i: int) -> str:
-        return ca.nlpsol_out(i)
-
-    def get_name_out(self, i: int) -> str:
-        return "ret"
-
-    def get_sparsity_in(self, i: int) -> ca.Sparsity:
-        name = ca.nlpsol_out(i)
-        size = {"f": 1, "x": self.nx, "lam_x": self.nx, "g": self.ng, "lam_g": self.ng, "p": self.np_, "lam_p": self.np_}[name]
-        return ca.Sparsity.dense(size, 1)
-
-
-class _Progress(_IterationCallback):
-    """Reports (iteration, objective, constraint violation) of every IPOPT iteration."""
-
-    def __init__(self, nx: int, ng: int, np_: int, lbg: np.ndarray, ubg: np.ndarray, report: ProgressCallback) -> None:
-        self.lbg, self.ubg, self.report = lbg, ubg, report
-        self.iteration = 0
-        super().__init__("progress", nx, ng, np_)
-
-    def eval(self, arg: Sequence[Any]) -> list[Any]:
-        g = np.asarray(arg[ca.nlpsol_out().index("g")]).ravel()
-        viol = float(np.max(np.maximum(self.lbg - g, 0) + np.maximum(g - self.ubg, 0), initial=0.0))
-        self.report(self.iteration, float(arg[ca.nlpsol_out().index("f")]), viol)
-        self.iteration += 1
-        return [0]
-
-
-class _StopWhen(_IterationCallback):
-    """Stops IPOPT at its next iteration once ``event`` is set (a run in a thread, which SIGINT does not reach)."""
-
-    def __init__(self, nx: int, ng: int, np_: int, event: threading.Event) -> None:
-        self.event = event
-        super().__init__("stop_when", nx, ng, np_)
-
-    def eval(self, arg: Sequence[Any]) -> list[Any]:
-        return [1 if self.event.is_set() else 0]
-
-
-def print_progress(iteration: int, objective: float, violation: float) -> None:
-    """Default progress reporter: one line per IPOPT iteration."""
-    print(f"  iter {iteration:4d}  objective {objective:.6e}  infeasibility {violation:.2e}", flush=True)
 
 
 @dataclass(eq=False)  # compared by identity (runs may share a label; their arrays cannot be compared with ==)
@@ -263,12 +207,13 @@ class _Stage:
         self._progress = None
         if options.progress:
             report_fn = print_progress if options.progress is True else options.progress
-            self._progress = _Progress(tr.layout.n_x, tr.lbg.size, tr.layout.n_p, tr.lbg, tr.ubg, report_fn)
+            self._progress = Progress(tr.layout.n_x, tr.lbg.size, tr.layout.n_p, tr.lbg, tr.ubg, report_fn)
         self.solver = self._make_solver({})
         self.warm_solvers: dict[int, ca.Function] = {}  # by the decade of the objective's scaling
         self._refine_solver: ca.Function | None = None
-        self._thread_solvers: list[tuple[ca.Function, _StopWhen]] = []  # one per thread of run_all
-        self._stop = threading.Event()  # set: the runs of run_all stop
+        self._stop = threading.Event()  # set: the runs of run_all stop at their next iteration
+        self._thread_solvers = self._new_thread_solvers()
+        self._retired: list[tuple[ca.Function, StopWhen]] = []  # solvers a run may still be using after a double Ctrl-C
         self.forget()
         self.build_time = time.perf_counter() - t0
 
@@ -343,22 +288,39 @@ class _Stage:
             elapsed,
         )
 
+    def _new_thread_solvers(self) -> list[tuple[ca.Function, StopWhen]]:
+        """One default solver per thread of :meth:`run_all` (none for ``threads=1``), each stopped by ``self._stop``."""
+        tr, out = self.transcription, []
+        for _ in range(self.options.threads if self.options.threads > 1 else 0):
+            stop = StopWhen(tr.layout.n_x, tr.lbg.size, tr.layout.n_p, self._stop)
+            out.append((self._make_solver({}, stop), stop))  # the callback must outlive its solver
+        return out
+
     def run_all(self, starts: Sequence[tuple[str, np.ndarray]], p: np.ndarray) -> list[_Attempt]:
         """Runs of the default solver from each ``(label, x0)``, in order; up to ``options.threads`` at once.
 
-        CasADi releases the GIL while IPOPT runs, so the runs overlap; an ``nlpsol`` must not
-        be called from two threads at once, so each thread takes its own instance (they share
-        the derivative functions). Each run is the same as it would be alone. On Ctrl-C the
-        main thread stops the running ones at their next iteration (IPOPT in a thread does
-        not see the signal) and drops the rest.
+        CasADi releases the GIL while IPOPT runs, so the runs overlap (the function
+        evaluations; the IPOPT shipped with CasADi makes MUMPS factorisations take turns). An
+        ``nlpsol`` must not be called from two threads at once, so each thread takes its own
+        instance (they share the derivative functions); each run is the same as it would be
+        alone. If a run raises, or Ctrl-C arrives (in the main thread: IPOPT in a thread does
+        not see it), the running ones stop at their next iteration and the rest are dropped.
+
+        Parameters
+        ----------
+        starts
+            ``(label, x0)`` of each run: the start's name and its NLP vector.
+        p
+            The NLP's parameters (:meth:`Transcription.parameters`).
+
+        Returns
+        -------
+        list
+            One attempt per start, in the order of ``starts``.
         """
         threads = min(self.options.threads, len(starts))
         if threads <= 1:
             return [self.run(self.solver, label, x0, p) for label, x0 in starts]
-        tr = self.transcription
-        while len(self._thread_solvers) < threads:
-            stop = _StopWhen(tr.layout.n_x, tr.lbg.size, tr.layout.n_p, self._stop)
-            self._thread_solvers.append((self._make_solver({}, stop), stop))  # the callback must outlive its solver
         free: queue.SimpleQueue[ca.Function] = queue.SimpleQueue()
         for solver, _ in self._thread_solvers[:threads]:
             free.put(solver)
@@ -380,7 +342,12 @@ class _Stage:
             self._stop.set()
             raise
         finally:
-            pool.shutdown(wait=True, cancel_futures=True)
+            try:
+                pool.shutdown(wait=True, cancel_futures=True)
+            except BaseException:  # a second Ctrl-C while they stop: runs may still use these solvers, the next call takes new ones
+                self._retired += self._thread_solvers
+                self._thread_solvers = self._new_thread_solvers()
+                raise
 
     def report(self, a: _Attempt) -> StartReport:
         """The typed record of a run."""
@@ -663,12 +630,14 @@ class Planner:
             if chosen.status is not Status.VERIFICATION_FAILED or refinements >= self.options.refine:
                 break
             # the mesh proved too coarse: solve again on a refined one, from this candidate
-            stage.remember(chosen.attempt, g_c)  # the best warm start on this mesh
-            initial_guess, count = stage.gait(chosen, None), 1
+            failed = stage.gait(chosen, None)
             try:
-                stage = self._refine(stage, initial_guess)
-            except RuntimeError:  # CVODES gave up on the failed gait's intervals (Ctrl-C is a KeyboardInterrupt): report its failed verification
+                defects = interval_defects(failed)  # through interrupt.call: Ctrl-C is a KeyboardInterrupt
+            except RuntimeError:  # CVODES gave up on the failed gait's intervals: no refined mesh, report its failed verification
                 break
+            stage.remember(chosen.attempt, g_c)  # the best warm start on this mesh
+            initial_guess, count = failed, 1
+            stage = self._refine(stage, defects)
             refinements += 1
             build_time += stage.build_time
         if chosen.status is Status.OPTIMAL:
@@ -814,9 +783,9 @@ class Planner:
             return first_failed
         return stage.candidate(min(attempts, key=lambda a: a.violation), g_star)
 
-    def _refine(self, stage: _Stage, failed: Gait) -> _Stage:
-        """The stage on a mesh refined around the worst intervals of ``failed`` (:func:`refined_mesh`). Built once per mesh."""
-        fine = refined_mesh(stage.transcription.mesh, interval_defects(failed), self.options.verify_tolerance)
+    def _refine(self, stage: _Stage, defects: np.ndarray) -> _Stage:
+        """The stage on a mesh refined around the worst intervals of a failed gait, given their ``defects`` (:func:`refined_mesh`). Built once per mesh."""
+        fine = refined_mesh(stage.transcription.mesh, defects, self.options.verify_tolerance)
         key = fine.tobytes()
         if key not in self._refined:
             if len(self._refined) >= _MAX_CACHED_STAGES:

@@ -66,7 +66,9 @@ def test_plan_with_threads_prints_no_progress_and_refuses_zero(capsys):
     assert "IPOPT iteration" not in captured.err and "status        optimal" in captured.out
     assert main(["plan", problem, "--threads", "0"]) == 2
     captured = capsys.readouterr()
-    assert captured.err.strip() == "gaitopt: error: --threads must be between 1 and 64, got 0" and captured.out == ""
+    assert captured.err.strip() == "gaitopt: error: --threads must be an integer >= 1, got 0" and captured.out == ""
+    assert main(["plan", problem, "--threads", "65"]) == 2
+    assert "--threads = 65 is above the limit 64 (gaitopt.limits)" in capsys.readouterr().err
 
 
 def test_failures_are_one_line_without_traceback(tmp_path, capsys):

@@ -36,14 +36,16 @@ compile = false
 SLOW_PLAN = 'model = "nlink"\n[parameters]\nn = 6\n[target]\nx = 0.05\ny = 0.02\ntheta = 0.1\n[discretisation]\nintervals = 120\nstarts = 4\n'
 
 
+# `python -m gaitopt`, with Ctrl-C given back: a test run from a shell's background job inherits SIGINT ignored
+WITH_CTRL_C = "import runpy, signal; signal.signal(signal.SIGINT, signal.default_int_handler); runpy.run_module('gaitopt', run_name='__main__', alter_sys=True)"
+
+
 class Proc:
     """``python -m gaitopt ARGS`` in its own session (so a signal can go to its whole group, as Ctrl-C does)."""
 
     def __init__(self, *args):
-        # a test run in a shell's background job inherits SIGINT ignored: give the child Ctrl-C back
-        self.p = subprocess.Popen([sys.executable, "-m", "gaitopt", *map(str, args)], cwd=ROOT, stdout=subprocess.PIPE,
-                                  stderr=subprocess.PIPE, text=True, start_new_session=True,
-                                  preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+        self.p = subprocess.Popen([sys.executable, "-c", WITH_CTRL_C, *map(str, args)], cwd=ROOT, stdout=subprocess.PIPE,
+                                  stderr=subprocess.PIPE, text=True, start_new_session=True)
         self.out, self.err = [], []
         self._threads = [threading.Thread(target=self._drain, args=(s, b), daemon=True)
                          for s, b in ((self.p.stdout, self.out), (self.p.stderr, self.err))]
@@ -154,7 +156,7 @@ def test_ctrl_c_stops_a_plan_whose_starts_run_in_threads(tmp_path):
     proc = Proc("plan", problem, "--json", out, "--threads", 2)
     try:
         wait_for(lambda: "planning" in proc.stdout())
-        time.sleep(1.0)  # into the search
+        time.sleep(1.0)  # most likely into the search (a smoke test: the stopping itself is tested in test_planner.py)
         proc.ctrl_c()
         code = proc.wait()
     finally:

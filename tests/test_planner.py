@@ -294,6 +294,46 @@ def test_threads_give_the_same_runs_and_gait(options):
     assert threaded.optimality == serial.optimality
 
 
+def _threaded_stage_and_starts(count):
+    from gaitopt import _guesses as guesses
+
+    planner = Planner(models.purcell(), threads=2)
+    stage, pb = planner._base, planner.problem
+    g_c = np.array([0.02, 0.0, 0.0])
+    loops = guesses.ranked_loops(pb, pb.nominal_start, g_c, count)
+    return stage, [(lp.label, stage.guess_from_loop(lp, pb.nominal_start)) for lp in loops], stage.transcription.parameters(g_c)
+
+
+def test_a_threaded_run_stops_when_asked():
+    """The runs of other threads never see SIGINT: the iteration callback stops them instead."""
+    stage, starts, p = _threaded_stage_and_starts(1)
+    solver, _ = stage._thread_solvers[0]
+    stage._stop.set()
+    stopped = stage.run(solver, *starts[0], p, in_thread=True)
+    stage._stop.clear()
+    finished = stage.run(solver, *starts[0], p, in_thread=True)
+    assert stopped.status == "User_Requested_Stop" and stopped.iterations <= 1 and finished.converged
+
+
+def test_a_run_that_raises_in_a_thread_stops_the_others(monkeypatch):
+    from gaitopt import planner as planner_module
+
+    stage, starts, p = _threaded_stage_and_starts(4)
+    original, finished = planner_module._Stage.run, []
+
+    def run(self, solver, label, x0, p, lam_x=0, lam_g=0, in_thread=False):
+        if label == starts[0][0]:
+            raise ValueError("a broken start")
+        attempt = original(self, solver, label, x0, p, lam_x, lam_g, in_thread)
+        finished.append(attempt.status)
+        return attempt
+
+    monkeypatch.setattr(planner_module._Stage, "run", run)
+    with pytest.raises(ValueError, match="a broken start"):
+        stage.run_all(starts, p)
+    assert len(finished) < len(starts) and all(status == "User_Requested_Stop" for status in finished)
+
+
 @pytest.mark.parametrize(
     "kwargs, match",
     [

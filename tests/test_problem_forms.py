@@ -122,20 +122,26 @@ def test_most_efficient_gait_with_pinned_transverse_verifies_on_the_default_mesh
 
 
 @pytest.mark.parametrize("name", ["stretching", "purcell"])
-def test_efficiency_starts_move_forward_and_the_dropped_ones_are_reversals(name):
-    """A loop of the other orientation is the same loop run backwards: it moves by exactly g^-1."""
+def test_efficiency_starts_move_forward_a_backward_loop_by_its_reversal(name):
+    """A loop run backwards moves by exactly g^-1; the efficiency starts with it instead of the backward loop."""
     from gaitopt import _guesses as guesses, se2
 
     pb = make_problem(models.create(name), objective="efficiency", direction=FORWARD, transverse="zero")
     s0 = pb.nominal_start
-    candidates = guesses.candidate_loops(pb, s0, np.array(FORWARD))
+    candidates = [lp.scaled(r) for lp in guesses.candidate_loops(pb, s0, np.array(FORWARD)) for r in (0.45, 0.225)]
+    kinds = {lp.label.split("(")[0] for lp in candidates}
+    assert kinds >= ({"circle", "eight"} if name == "purcell" else {"circle", "ellipse"})
     for loop in candidates:
-        backwards = guesses.Loop(loop.label, loop.a, -loop.b, 0.3)
-        g, g_back = guesses.displacement(pb, s0, loop.scaled(0.3)), guesses.displacement(pb, s0, backwards)
+        g, g_back = guesses.displacement(pb, s0, loop), guesses.displacement(pb, s0, loop.reversed())
         np.testing.assert_allclose(se2.compose(g, g_back), 0.0, atol=1e-12)
-    moves = [float(guesses.displacement(pb, s0, lp)[0]) for lp in guesses.objective_loops(pb, s0, 1000)]
-    assert moves and min(moves) > 0
-    assert any(guesses.displacement(pb, s0, lp.scaled(0.45))[0] < 0 for lp in candidates)  # there were backward ones to drop
+    kept = guesses.objective_loops(pb, s0, 1000)
+    assert kept and min(float(guesses.displacement(pb, s0, lp)[0]) for lp in kept) > 0
+    backward = [lp for lp in candidates if guesses.displacement(pb, s0, lp)[0] < 0]
+    assert backward  # there were backward loops to replace
+    for loop in backward:
+        reversal = loop.reversed()
+        if guesses.displacement(pb, s0, reversal)[0] > 0:
+            assert len(guesses._without_mirror_images(pb, s0, kept + [reversal])) == len(kept), loop.label  # it, or its mirror image, is a start
 
 
 def test_mirror_images_of_loops_are_dropped_only_where_the_objective_is_symmetric():
