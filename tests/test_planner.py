@@ -77,7 +77,7 @@ def test_energy_scales_as_one_over_duration():
     assert e[2.0] == pytest.approx(e[1.0] / 2, rel=1e-6)
 
 
-@pytest.mark.parametrize("name", ["stretching", "telescopic"])
+@pytest.mark.parametrize("name", ["stretching", pytest.param("telescopic", marks=pytest.mark.slow)])  # the default suite's time
 def test_mirror_targets_give_mirrored_gaits(name, planners):
     P = planners(name, 1, starts=1)
     target = np.array([0.03, 0.02, 0.12])
@@ -123,11 +123,11 @@ def test_scallop_is_refused_before_building():
 def test_unreachable_target_fails_with_planning_error():
     sw = models.stretching()
     tight = dict(lower=(math.pi / 4 - 0.02, 0.98, 0.98), upper=(math.pi / 4 + 0.02, 1.02, 1.02))
-    with pytest.raises(errors.PlanningError, match="did not converge") as info:
-        plan(sw, (0.5, 0.0, 0.0), starts=1, refine=0, solver_options={"max_iter": 60}, **tight)
-    assert "constraint violation" in str(info.value) and "Hint" in str(info.value)
     g = plan(sw, (0.5, 0.0, 0.0), starts=1, refine=0, solver_options={"max_iter": 60}, throw=False, **tight)
-    assert g.status is Status.NOT_CONVERGED and not g.succeeded
+    assert g.status is Status.NOT_CONVERGED and not g.succeeded  # the screen found nothing either
+    with pytest.raises(errors.PlanningError, match="did not converge") as info:  # one start, for the time
+        plan(sw, (0.5, 0.0, 0.0), starts=1, refine=0, search="none", solver_options={"max_iter": 60}, **tight)
+    assert "constraint violation" in str(info.value) and "Hint" in str(info.value)
 
 
 def test_initial_guess_from_a_gait_and_warm_start(planners, gaits):
