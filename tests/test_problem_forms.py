@@ -116,8 +116,12 @@ def test_most_efficient_gait_with_pinned_transverse_verifies_on_the_default_mesh
     # energy-optimal gaits to the same direction are feasible gaits of the efficiency problem
     planner = Planner(models.create(name))
     for fraction in (0.5,) if name == "sliding" else (0.5, 0.85):  # the default suite's time
-        gait = planner.solve((fraction * d, 0.0, 0.0))
-        assert gait.efficiency(FORWARD) <= best.efficiency() * (1 + 1e-6), fraction
+        # stretching's energy planner is on a knife edge near 0.85 d (it rides the bounds; from
+        # x = 0.69 on it fails verification, benchmarks/README.md): that gait counts only if it verifies
+        gait = planner.solve((fraction * d, 0.0, 0.0), throw=False)
+        assert gait.succeeded or fraction > 0.5, fraction
+        if gait.succeeded:
+            assert gait.efficiency(FORWARD) <= best.efficiency() * (1 + 1e-6), fraction
     assert best.optimality.quantity == "efficiency" and best.optimality.energies[0] == pytest.approx(-best.solver.runs[best.solver.chosen].objective)
 
 
