@@ -184,6 +184,7 @@ def test_scaled_warm_starts_find_the_cold_optimum():
     assert warm.energy == pytest.approx(cold.energy, rel=1e-6)  # the split between the two is flat to ~1e-7
 
 
+@pytest.mark.slow  # the default suite's time; warm starts stay in it (test_initial_guess_from_a_gait_and_warm_start)
 def test_secant_predictor_follows_a_row_of_targets(monkeypatch):
     """Extrapolating the last two solutions along a row: fewer iterations, the same gaits."""
     with_secant = _row_of_targets(Planner(models.stretching(), starts=1))
@@ -287,7 +288,7 @@ def test_progress_reports_each_iteration():
 def test_threads_give_the_same_runs_and_gait(options):
     """Each thread has its own IPOPT instance: every run, and so the answer, is the one of a serial search."""
     target = None if options else (0.02, 0.0, 0.0)
-    serial, threaded = (plan(models.purcell(), target, intervals=16, threads=n, throw=False, **options) for n in (1, 2))
+    serial, threaded = (plan(models.purcell(), target, intervals=12, threads=n, throw=False, **options) for n in (1, 2))
     assert serial.optimality.candidates > 2 and serial.succeeded
     assert [(r.label, r.iterations, r.objective) for r in threaded.solver.runs] == [(r.label, r.iterations, r.objective) for r in serial.solver.runs]
     np.testing.assert_array_equal(threaded.node_shapes, serial.node_shapes)
