@@ -166,7 +166,8 @@ def test_ctrl_c_stops_a_plan_whose_starts_run_in_threads(tmp_path):
     assert "Traceback" not in err and "KeyboardInterrupt" not in err and not out.exists()
 
 
-@pytest.mark.parametrize("workers", [1, 2])
+# the serial case is slow for the default suite's time (test_sweep.py interrupts and resumes a serial sweep)
+@pytest.mark.parametrize("workers", [pytest.param(1, marks=pytest.mark.slow), 2])
 def test_ctrl_c_stops_a_sweep_records_nothing_false_and_resume_completes(serial, tmp_path, workers):
     spec = write(tmp_path, SWEEP, "s.toml")
     out = tmp_path / "r.jsonl"
