@@ -238,7 +238,8 @@ def objective_loops(pb: PlanningProblem, s0: np.ndarray, count: int) -> list[Loo
             d = score(versions[0])
             reversal = 0
             if pb.objective == "efficiency" and d <= 0:  # run it backwards instead (see above)
-                versions, d, reversal = [versions[0].reversed()], score(versions[0].reversed()), 1
+                backwards = versions[0].reversed()
+                versions, d, reversal = [backwards], score(backwards), 1
             for j, version in enumerate(versions):
                 scored.append((-d, j, reversal, k, version))
     if pb.objective == "efficiency" and any(t[0] < 0 for t in scored):

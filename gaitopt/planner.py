@@ -75,10 +75,10 @@ _WARM: dict[str, Any] = {
 # 57 + 292, sliding 69 against 111, telescopic 56 against 85, growing 19 against 28);
 # from 1e-8 or 1e-9 growing's ended 0.04% lower. The displacement's re-solves use it too,
 # unmeasured (no fastest gait of benchmarks/problem_forms.py refines). An energy to a
-# target keeps the default barrier first (measured: monotone made growing's re-solves in benchmarks/plan_speed.py
-# take 30 instead of 22 iterations, on a mesh of 54 instead of 46 intervals); either way
-# the other barrier is the fallback. Multipliers do not carry over to the new mesh, so
-# this is not _WARM.
+# target keeps the default barrier first (measured: monotone made growing's re-solves in
+# benchmarks/plan_speed.py take 30 instead of 22 iterations, on a mesh of 54 instead of 46
+# intervals); either way the other barrier is the fallback. Multipliers do not carry over
+# to the new mesh, so this is not _WARM.
 _REFINE: dict[str, Any] = {"mu_strategy": "monotone", "mu_init": 1e-7}
 # Secant predictor of a warm start: used when the new target continues the last step (the
 # cosine of the two steps at least _SECANT_MIN_COS, at most _SECANT_MAX_STEP times as long).
@@ -493,8 +493,8 @@ class Planner:
           screen of the target's symmetric counterparts too, mapped back; the gait's
           ``optimality`` says whether they agreed) or ``"none"`` (the former default). The
           efficiency objective's search (either of the first two) solves every distinct
-          candidate loop that moves along the direction on the full mesh instead; the displacement objective's starts are its
-          best-ranked loops.
+          candidate loop that moves along the direction on the full mesh instead; the
+          displacement objective's starts are its best-ranked loops.
         * ``solver_options``: extra IPOPT options (e.g. ``{"max_iter": 1000}``).
         * ``progress``: ``True`` prints every IPOPT iteration; a callable ``f(iteration, objective,
           infeasibility)`` receives them.
@@ -700,8 +700,8 @@ class Planner:
             elif self.options.search is Search.NONE or pb.objective != "efficiency" or refining:  # refining: the fallback, one loop
                 loops = guesses.objective_loops(pb, s0, count)
             else:
-                # The efficiency's global search: every distinct candidate loop that moves along the direction, on this mesh. Its
-                # optimum is a loop of any size, which the loops' ranking cannot foresee, and the
+                # The efficiency's global search: every distinct candidate loop that moves along the
+                # direction, on this mesh. Its optimum is a loop of any size, which the loops' ranking cannot foresee, and the
                 # coarse screen cannot rank them either: these optima ride the bounds with kinks
                 # that 12 intervals do not resolve. Measured on the forward gaits (transverse pinned):
                 # stretching 0.128 against 0.118 from the 4 best-ranked loops (0.098 at best on
