@@ -20,6 +20,15 @@ Problem forms (the objective and what the gait must reach):
   term ``w int |P^T u|^2 dt``, while ``Gait.efficiency()`` reports the physical ``E``
   alone, so it is the higher of the two; ``null_effort=0`` maximises the physical ratio
   (under the rate bounds that then keep it finite).
+  With the start shape fixed, the efficiency can grow with the number of strokes per
+  cycle: a gait that leaves the start, repeats an efficient stroke and comes back shares
+  the transit (and any turn towards the direction) among more strokes. The planner's
+  answer is the best optimum its starting loops reach, so it can then be a local one:
+  ``benchmarks/efficiency_strokes.py`` found verified gaits of up to six times the
+  answer's energy that are 9.7% (stretching, 8 strokes against 5) and 11.1% (4-link,
+  5 against 2) more efficient, and none better (of those that verified) for the other
+  four library models. To check an answer, compare it with ``objective="displacement"``
+  under ``max_energy`` budgets of a few times its energy.
 
 ``periodic=False`` makes a free stroke: one horizon of length ``T`` whose end shape is
 ``end`` (a shape, ``"free"`` or ``"start"``) instead of the start shape.
