@@ -102,7 +102,9 @@ class SolverOptions:
         efficiency's search solves every distinct forward loop, whatever ``starts``.
     refine
         How many times a converged gait that fails verification is re-solved on a refined
-        mesh, started from it (0 disables).
+        mesh, started from it (0 disables). The default 3: the stretching swimmer's
+        energy-optimal gaits to x = 0.6 and 0.7 verified on the third refined mesh
+        (N = 252 and 249), and failed verification after two.
     verify_tolerance
         Largest accepted verified pose error, loop closure and collocation disagreement.
     compile
@@ -137,7 +139,7 @@ class SolverOptions:
     """
 
     starts: int = 4
-    refine: int = 2
+    refine: int = 3
     verify_tolerance: float = DEFAULT_TOLERANCE
     compile: bool = False
     progress: Progress = False

@@ -41,7 +41,7 @@ names it and lists the accepted ones. Layout::
     degree = 3
     scheme = "legendre"               # legendre | radau
     starts = 4
-    refine = 2
+    refine = 3
 
     [solver]                          # IPOPT options from a whitelist (gaitopt.ipopt_options.FILE_OPTIONS)
     max_iter = 500
