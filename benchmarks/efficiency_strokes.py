@@ -9,16 +9,23 @@ shape, periodic, transverse pinned, T = 1; verified on meshes refined up to ``RE
 
 With the start shape fixed, a gait can leave it, run one efficient stroke several times and
 come back: the transit to and from the start (and any turn towards the direction) is then
-shared by more strokes, so the efficiency can grow with the number of strokes per cycle,
-towards that of the best stroke anywhere in shape space. The last column is that
-comparison's other end: the efficiency plan with ``start="free"`` (no transit).
+shared by more strokes, so the efficiency can grow with the number of strokes per cycle.
 
-For each controllable library model: the efficiency plan's efficiency, energy, strokes per
-cycle (the most reversals of any shape variable's rate, halved) and time; each budgeted
-plan's status, efficiency and strokes; the free-start efficiency plan.
+At ``k = 1`` the budgeted plan must reproduce the answer where that answer is the global
+optimum ``eta*`` (a gait with ``E <= E*`` has ``d <= eta* sqrt(E T) <= d*``): a consistency
+check of the two formulations, exact for the models whose efficiency has no regularisation
+term (the growing model's maximised ratio includes its null-effort term, the budget does not).
+
+The last column is the efficiency plan with ``start="free"``, a relaxation of the fixed start
+(the reference shape is one of its choices): an answer below the fixed-start one is a local
+optimum of the free-start problem.
+
+For each controllable library model: the efficiency plan's status, efficiency, energy,
+strokes per cycle (:func:`strokes`) and time; each budgeted plan's status, efficiency and
+strokes; the best verified gain of the budgets above 1; the free-start efficiency plan.
 
 Run:  python benchmarks/efficiency_strokes.py
-Writes benchmarks/results/efficiency_strokes.md, .json and .txt (this script's stdout).
+Writes benchmarks/results/efficiency_strokes.md and .json; results/efficiency_strokes.txt is its stdout.
 """
 
 from __future__ import annotations
@@ -30,27 +37,31 @@ from pathlib import Path
 import numpy as np
 
 import gaitopt
-from gaitopt import models
+from gaitopt import Status, models
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "benchmarks" / "results"
 FORWARD = (1.0, 0.0, 0.0)
 BUDGETS = (1.0, 3.0, 6.0)  # energy budgets, in units of the efficiency optimum's energy
 REFINE = 4  # mesh refinements allowed to the budgeted plans (their strokes need fine meshes)
+PINNED = "zero"  # transverse: no net sideways motion or turn per cycle
 
 
 def strokes(gait: gaitopt.Gait, samples: int = 4001, retreat: float = 0.05) -> float:
     """Strokes per cycle: the most turning points of any shape variable over one cycle, halved.
 
     A turning point counts once the variable has retreated from its last extreme by
-    ``retreat`` of its range over the cycle (so that riding a bound, or a wiggle of the
-    polynomials, is not a stroke).
+    ``retreat`` of its range over the cycle, and by at least ``retreat / 100`` of its bound
+    span (so that riding a bound, a wiggle of the polynomials or a variable that barely
+    moves is not a stroke).
     """
+    sw = gait.swimmer
+    span = np.asarray(sw.upper, float) - np.asarray(sw.lower, float)
     s, _, _ = gait.sample(np.linspace(0.0, gait.duration, samples))
     counts = []
     for k in range(s.shape[1]):
         x = s[:, k]
-        delta = retreat * float(np.ptp(x))
+        delta = retreat * max(float(np.ptp(x)), span[k] / 100 if np.isfinite(span[k]) else 0.0)
         turns, direction, extreme = 0, 0, x[0]
         for i, v in enumerate(np.concatenate([x, x[1:]])):  # two cycles: the turns of the second, in steady state
             if direction == 0 and abs(v - extreme) > delta:
@@ -65,12 +76,14 @@ def strokes(gait: gaitopt.Gait, samples: int = 4001, retreat: float = 0.05) -> f
 
 
 def timed(sw: gaitopt.Swimmer, **options) -> tuple[gaitopt.Gait, float]:
+    """One forward plan (transverse pinned, no exception on failure) and its wall-clock time."""
     t = time.perf_counter()
-    gait = gaitopt.plan(sw, None, direction=FORWARD, transverse="zero", throw=False, **options)
+    gait = gaitopt.plan(sw, None, direction=FORWARD, transverse=PINNED, throw=False, **options)
     return gait, time.perf_counter() - t
 
 
 def summary(gait: gaitopt.Gait, seconds: float) -> dict:
+    """The numbers of one plan that the tables report."""
     return {
         "status": gait.status.value,
         "efficiency": gait.efficiency(FORWARD),
@@ -83,6 +96,7 @@ def summary(gait: gaitopt.Gait, seconds: float) -> dict:
 
 
 def run() -> list[dict]:
+    """Every controllable model's efficiency plan, its budgeted plans and its free-start plan (printed as they finish)."""
     rows = []
     for name in models.available():
         sw = models.create(name)
@@ -105,8 +119,14 @@ def run() -> list[dict]:
     return rows
 
 
+def verified(plan: dict) -> bool:
+    return plan["status"] == Status.OPTIMAL.value
+
+
 def write(rows: list[dict]) -> None:
+    """The table (``.md``) and the raw numbers (``.json``)."""
     OUT.mkdir(parents=True, exist_ok=True)
+    larger = [k for k in BUDGETS if k > 1]
     head = " | ".join(f"E <= {k:g} E*" for k in BUDGETS)
     lines = [
         "# The most efficient forward gait against budgeted displacement plans",
@@ -115,35 +135,31 @@ def write(rows: list[dict]) -> None:
         "direction (1, 0, 0), transverse='zero', default parameters and bounds. The efficiency plan is the",
         "default planner's answer (as in `problem_forms.md`); each budget column is the farthest forward gait",
         f"with energy at most k E* (E* the efficiency plan's energy; up to {REFINE} refinements): its efficiency,",
-        "strokes per cycle, and whether it verified. A verified budget entry above the efficiency plan's",
-        "value is a better gait of the efficiency problem: the plan's answer is then a local optimum.",
-        "The last column: the efficiency plan with start='free' (no transit from the reference shape).",
-        "Efficiency = d / sqrt(E T); strokes = most reversals of a shape rate per cycle, halved.",
+        "strokes per cycle, and its status where it did not verify. A verified budget entry above the efficiency",
+        "plan's value is a better gait of the efficiency problem: the plan's answer is then a local optimum.",
+        f"Gain: the best verified entry of the budgets {', '.join(f'{k:g}' for k in larger)} over the answer. At k = 1 the",
+        "budgeted plan reproduces a global answer. Start free: the efficiency plan with start='free', a relaxation",
+        "of the fixed start. Efficiency = d / sqrt(E T); strokes = most turning points of a shape variable per cycle, halved.",
         "",
-        f"| model | efficiency plan (strokes, time) | {head} | best verified gain | start free |",
+        f"| model | efficiency plan (strokes, time) | {head} | gain | start free |",
         "|---|---|" + "---|" * len(BUDGETS) + "---|---|",
     ]
     for r in rows:
         o = r["optimum"]
-        cells = []
-        verified = [b["efficiency"] for b in r["budgeted"] if b["status"] == "optimal"]
-        for b in r["budgeted"]:
-            mark = "" if b["status"] == "optimal" else f" ({b['status']})"
-            cells.append(f"{b['efficiency']:.4g}, {b['strokes']:g}{mark}")
-        gain = max(verified, default=float("nan")) / o["efficiency"] - 1
-        gain_text = f"{100 * gain:+.1f}%" if np.isfinite(gain) else "none verified"
+        cells = [f"{b['efficiency']:.4g}, {b['strokes']:g}" + ("" if verified(b) else f" ({b['status']})") for b in r["budgeted"]]
+        better = [b["efficiency"] for b in r["budgeted"] if b["budget"] > 1 and verified(b)]
+        gain = f"{100 * (max(better) / o['efficiency'] - 1):+.1f}%" if better else "none verified"
         f = r["free_start"]
-        free_text = f"{f['efficiency']:.4g}" + ("" if f["status"] == "optimal" else f" ({f['status']})")
-        lines.append(
-            f"| {r['model']} | {o['efficiency']:.4g} ({o['strokes']:g}, {o['seconds']:.1f} s) | " + " | ".join(cells)
-            + f" | {gain_text} | {free_text} |"
-        )
+        plan_text = f"{o['efficiency']:.4g} ({o['strokes']:g}, {o['seconds']:.1f} s)" + ("" if verified(o) else f" {o['status']}")
+        free_text = f"{f['efficiency']:.4g}" + ("" if verified(f) else f" ({f['status']})")
+        lines.append(f"| {r['model']} | {plan_text} | " + " | ".join(cells) + f" | {gain} | {free_text} |")
     text = "\n".join(lines) + "\n"
     (OUT / "efficiency_strokes.md").write_text(text)
-    (OUT / "efficiency_strokes.json").write_text(json.dumps(rows, indent=1))
+    (OUT / "efficiency_strokes.json").write_text(json.dumps(rows, indent=1, allow_nan=False))
 
 
 def main() -> None:
+    """Run, write, print the table."""
     rows = run()
     write(rows)
     print((OUT / "efficiency_strokes.md").read_text())

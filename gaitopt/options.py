@@ -102,9 +102,10 @@ class SolverOptions:
         efficiency's search solves every distinct forward loop, whatever ``starts``.
     refine
         How many times a converged gait that fails verification is re-solved on a refined
-        mesh, started from it (0 disables). The default 3: the stretching swimmer's
-        energy-optimal gaits to x = 0.6 and 0.7 verified on the third refined mesh
-        (N = 252 and 249), and failed verification after two.
+        mesh, started from it (0 disables). The default 3: on a fresh planner, the
+        stretching swimmer's energy-optimal gaits to x = 0.6, 0.686 and 0.7 failed
+        verification after two refinements and verified on the third refined mesh
+        (N = 252, 240 and 249; measured by hand, see ``benchmarks/README.md``).
     verify_tolerance
         Largest accepted verified pose error, loop closure and collocation disagreement.
     compile

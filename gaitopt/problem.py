@@ -24,11 +24,12 @@ Problem forms (the objective and what the gait must reach):
   cycle: a gait that leaves the start, repeats an efficient stroke and comes back shares
   the transit (and any turn towards the direction) among more strokes. The planner's
   answer is the best optimum its starting loops reach, so it can then be a local one:
-  ``benchmarks/efficiency_strokes.py`` found verified gaits of up to six times the
-  answer's energy that are 9.7% (stretching, 8 strokes against 5) and 11.1% (4-link,
-  5 against 2) more efficient, and none better (of those that verified) for the other
-  four library models. To check an answer, compare it with ``objective="displacement"``
-  under ``max_energy`` budgets of a few times its energy.
+  ``benchmarks/efficiency_strokes.py`` found verified gaits more efficient by 9.7%
+  (stretching, at three times the answer's energy, 8 strokes against 5) and 11.1%
+  (4-link, at six times, 5 against 2). For three other controllable models the larger
+  budgets gave less efficient gaits; for the sliding swimmer they did not converge. To
+  check an answer, compare it with ``objective="displacement"`` under ``max_energy``
+  budgets of a few times its energy.
 
 ``periodic=False`` makes a free stroke: one horizon of length ``T`` whose end shape is
 ``end`` (a shape, ``"free"`` or ``"start"``) instead of the start shape.

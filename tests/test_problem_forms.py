@@ -105,14 +105,14 @@ def test_efficiency_optimum_beats_every_energy_optimal_gait(purcell_efficiency):
 
 
 def test_farthest_gait_within_the_efficiency_optimums_energy_is_that_optimum(purcell_efficiency):
-    """max d / sqrt(E T) and max d subject to E <= E* share their first-order conditions at the
-    efficiency optimum (grad d = nu grad E with nu = d / (2 E*)); and each answer is a feasible gait of
-    the other problem, so the budgeted displacement must reach the optimum's d, and no farther if it is optimal."""
+    """Two formulations, one answer: if eta* is the largest d / sqrt(E T), every gait with E <= E*
+    has d <= eta* sqrt(E* T) = d*, and the efficiency optimum itself has E = E*; so the farthest gait
+    within the budget E* reaches d* and no farther (Purcell's efficiency has no regularisation term)."""
     best = purcell_efficiency
-    budgeted = plan(models.purcell(), None, objective="displacement", direction=FORWARD, transverse="zero", max_energy=best.energy)
-    assert budgeted.status is Status.OPTIMAL and budgeted.energy <= best.energy * (1 + 1e-8)
-    assert budgeted.cycle_displacement[0] == pytest.approx(best.cycle_displacement[0], rel=1e-6)
-    assert budgeted.efficiency(FORWARD) == pytest.approx(best.efficiency(FORWARD), rel=1e-6)
+    budget = best.energy_per_cycle
+    farthest = plan(models.purcell(), None, objective="displacement", direction=FORWARD, transverse="zero", max_energy=budget)
+    assert farthest.status is Status.OPTIMAL and farthest.energy_per_cycle <= budget * (1 + 1e-8)
+    assert farthest.cycle_displacement[0] == pytest.approx(best.cycle_displacement[0], rel=1e-6)
 
 
 @pytest.mark.parametrize("name", ["sliding", pytest.param("stretching", marks=pytest.mark.slow)])
