@@ -120,6 +120,7 @@ def run() -> list[dict]:
 
 
 def verified(plan: dict) -> bool:
+    """Whether a plan's row (:func:`summary`) is an optimal, verified gait."""
     return plan["status"] == Status.OPTIMAL.value
 
 
