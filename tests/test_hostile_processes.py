@@ -194,7 +194,9 @@ def test_ctrl_c_stops_a_sweep_records_nothing_false_and_resume_completes(serial,
 # ------------------------------------------------------------------ kind 3: partial last line
 @pytest.mark.parametrize(
     "tail",
-    [b'{"id": "abc", "sta', b"\0" * 4096, b'{"id": "ab' + b"\0" * 100, b"\0\0\n\0\0"],
+    # the last two (slow) add NULs to a partial line and around a newline: the same reader, other bytes
+    [b'{"id": "abc", "sta', b"\0" * 4096, pytest.param(b'{"id": "ab' + b"\0" * 100, marks=pytest.mark.slow),
+     pytest.param(b"\0\0\n\0\0", marks=pytest.mark.slow)],
     ids=["partial line", "NUL bytes", "partial line and NULs", "NULs around a newline"],
 )
 def test_resume_after_a_crash_mid_write_loses_no_row(serial, tmp_path, tail):

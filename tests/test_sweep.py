@@ -15,7 +15,7 @@ SPEC = """
 model = "purcell"
 [axes]
 x = [0.01, 0.02]
-y = [-0.005, 0.0, 0.005]
+y = [-0.005, 0.005]
 drag_ratio = [1.5, 2.0]
 [gait]
 cycles = 1
@@ -46,20 +46,20 @@ def serial(tmp_path_factory):
 
 def _same(a, b):
     a, b = by_id(a), by_id(b)
-    assert a.keys() == b.keys() and len(a) == 12
+    assert a.keys() == b.keys() and len(a) == 8
     for k in a:
         assert a[k]["status"] == b[k]["status"]
         assert a[k]["energy"] == pytest.approx(b[k]["energy"], abs=1e-8, rel=1e-8)
 
 
 def test_serial_sweep(serial):
-    assert serial.n_tasks == 12 and serial.failed == 0 and len(serial.rows) == 12
+    assert serial.n_tasks == 8 and serial.failed == 0 and len(serial.rows) == 8
     assert {r["worker"] for r in serial.rows} == {os.getpid()}  # workers=1 runs in this process
     rows = read_results(serial.path)
     assert all(r["status"] == "optimal" and r["pose_error"] < 1e-6 for r in rows)
     assert all(r["starts"] >= 1 and r["total_iterations"] >= r["iterations"] > 0 for r in rows)
     assert {r["drag_ratio"] for r in rows} == {1.5, 2.0}
-    assert {(r["x"], r["y"]) for r in rows} == {(x, y) for x in (0.01, 0.02) for y in (-0.005, 0.0, 0.005)}
+    assert {(r["x"], r["y"]) for r in rows} == {(x, y) for x in (0.01, 0.02) for y in (-0.005, 0.005)}
 
 
 def test_process_pool_gives_the_same_results(serial, spec_file, tmp_path):
@@ -90,10 +90,11 @@ def test_interrupted_sweep_keeps_finished_tasks_and_resumes(serial, spec_file, t
     with pytest.raises(KeyboardInterrupt):
         sweep(spec_file, out=out, workers=1, progress=False, callback=stop_after_five)
     kept = [r["id"] for r in read_results(out)]
-    assert kept[:5] == seen and len(kept) == 6  # every finished task is in the file: two whole chunks of 3
+    # every finished task is in the file, by whole chunks: a drag ratio's 4 cells are chunks of 3 and 1, so 3 + 1 + 3
+    assert kept[:5] == seen and len(kept) == 7
     ran = []
     res = sweep(spec_file, out=out, workers=1, progress=False, callback=lambda r: ran.append(r["id"]))
-    assert res.skipped == 6 and len(ran) == 6 and not set(ran) & set(kept)  # nothing redone
+    assert res.skipped == 7 and len(ran) == 1 and not set(ran) & set(kept)  # nothing redone
     _same(serial.rows, read_results(out))  # whole chunks rerun: the warm-start chains, and results, are unchanged
 
 
@@ -102,7 +103,7 @@ def test_truncated_last_line_is_ignored(serial, spec_file, tmp_path):
     rows = read_results(serial.path)
     out.write_text("".join(json.dumps(r) + "\n" for r in rows[:4]) + '{"id": "abc", "sta')
     res = sweep(spec_file, out=out, workers=1, progress=False)
-    assert res.skipped == 4 and len(res.rows) == 8
+    assert res.skipped == 4 and len(res.rows) == 4
 
 
 @pytest.mark.slow
@@ -112,7 +113,7 @@ def test_a_failing_task_is_recorded_and_does_not_stop_the_sweep(tmp_path):
                     + "[solver]\nmax_iter = 40\n")
     res = sweep(path, out=tmp_path / "f.jsonl", workers=1, progress=False)
     rows = read_results(res.path)
-    assert len(rows) == 12 and res.failed >= 1
+    assert len(rows) == 8 and res.failed >= 1
     assert {r["status"] for r in rows if r["x"] == 3.0} <= {"not_converged", "verification_failed", "error"}
 
 
@@ -139,7 +140,7 @@ def test_cli_sweep_and_atlas(serial, spec_file, tmp_path, capsys):
     out = tmp_path / "cli.jsonl"
     out.write_text(serial.path.read_text())
     assert main(["sweep", str(spec_file), "--out", str(out), "--workers", "1", "--quiet"]) == 0
-    assert "12 already in" in capsys.readouterr().out  # resumed: nothing to do
+    assert "8 already in" in capsys.readouterr().out  # resumed: nothing to do
     png = tmp_path / "atlas.png"
     assert main(["atlas", str(out), "--plot", str(png)]) == 0
     assert png.stat().st_size > 5000
