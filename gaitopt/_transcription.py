@@ -202,6 +202,13 @@ class Transcription:
         ineqs = [ca.vec(bern)]
         lbg = [np.zeros(n_eq), np.tile(pb.lower, (d - 1) * N)]
         ubg = [np.zeros(n_eq), np.tile(pb.upper, (d - 1) * N)]
+        if pb.end is EndCondition.FREE:
+            # the last Bernstein coefficient of an interval is its end value: the next interval's
+            # start node elsewhere, s0 or the end shape otherwise, but here bounded by nothing
+            # (not a node of the Legendre scheme)
+            ineqs.append(s_end[:, -1])
+            lbg.append(np.asarray(pb.lower, float))
+            ubg.append(np.asarray(pb.upper, float))
         bounded = np.flatnonzero(np.isfinite(pb.max_rate))
         if bounded.size:
             rate_b = ca.reshape(rate, n, d * N)[bounded.tolist(), :]  # ds/dtau = T u

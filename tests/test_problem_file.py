@@ -38,6 +38,11 @@ def test_shipped_problems_load_and_behave_as_declared(path):
         return
     g = solve_problem(pb, starts=1)
     assert g.succeeded and g.verification.pose_error_norm < 1e-6
+    # the whole dense trajectory keeps the shape bounds, its end too (a free stroke's end is no node)
+    shapes = g.sample(np.linspace(0.0, g.cycles * g.duration, 2001))[0]
+    lower = np.asarray(pb.planner_options.get("lower", pb.swimmer.lower), float)
+    upper = np.asarray(pb.planner_options.get("upper", pb.swimmer.upper), float)
+    assert np.all(shapes >= lower - 1e-8) and np.all(shapes <= upper + 1e-8), (shapes.min(axis=0), shapes.max(axis=0))
     if pb.target is not None:  # the displacement and efficiency objectives take none
         np.testing.assert_allclose(g.target, pb.target)
 
