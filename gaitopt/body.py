@@ -18,6 +18,8 @@ special treatment: only ``dp/ds`` at fixed ``eta`` enters the velocity.
 
 from __future__ import annotations
 
+import reprlib
+
 from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Any, Callable, Hashable, Iterator, Mapping, Sequence, TypeVar
@@ -434,6 +436,8 @@ def check_positive(name: str, value: Any) -> float:
     value
         The value to check.
     """
+    if isinstance(value, (bool, np.bool_, str, bytes, complex, np.complexfloating)):  # float() would take them
+        raise InputError(f"{name} must be a positive number, got {value!r}")
     try:
         v = float(value)
     except (TypeError, ValueError):
@@ -470,6 +474,36 @@ def check_integer(name: str, value: Any, minimum: int, maximum: int | None = Non
     ):
         raise InputError(f"{name} must be an integer {accepted}, got {value!r}")
     return int(value)
+
+
+def real_array(name: str, value: Any, expected: str) -> np.ndarray:
+    """Return ``value`` as a float array, refusing what numpy would convert silently or fail on.
+
+    Strings, booleans and complex numbers (numpy would drop the imaginary part with a
+    warning) are refused, and so are ragged nestings; shape and finiteness are the caller's.
+
+    Parameters
+    ----------
+    name
+        How the value is named in the error message.
+    value
+        The value to convert.
+    expected
+        What is accepted, for the message (e.g. ``"3 weights on (x, y, theta)"``).
+
+    Raises
+    ------
+    InputError
+        ``"<name> must be <expected>, got <value>"``.
+    """
+    try:
+        raw = np.asarray(value)  # ValueError for a ragged nesting
+    except (TypeError, ValueError):
+        raw = None
+    # kinds: b bool, c complex, U/S strings, O objects (mixed, e.g. a bool among numbers)
+    if raw is None or raw.dtype.kind in "bcUSO":
+        raise InputError(f"{name} must be {expected}, got {reprlib.repr(value)}")
+    return np.asarray(raw, dtype=float)
 
 
 def frozen_array(a: Any) -> np.ndarray:

@@ -236,7 +236,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         print(f"  wrote {path}")
     if gait.status is Status.PRESCRIBED:
         if not gait.verification.passed:
-            print("gaitopt: the prescribed gait failed its verification; pass more intervals", file=sys.stderr)
+            print(f"gaitopt: {gait.failure()}", file=sys.stderr)
             return 1
         return 0
     if not gait.succeeded:

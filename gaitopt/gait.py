@@ -424,15 +424,22 @@ class Gait:
         The one text used by :class:`~gaitopt.errors.PlanningError`, the CLI and sweeps.
         """
         st = self.status
-        if st in (Status.OPTIMAL, Status.PRESCRIBED):
-            return ""
-        details = ""
         v, r = self.verification, self.solver
-        if st is Status.VERIFICATION_FAILED and v is not None:
-            details = (
-                f": pose error {v.pose_error_norm:.2e}, loop closure {v.loop_closure:.2e}, collocation disagreement "
-                f"{v.collocation_error:.2e} (tolerance {v.tolerance:g})"
+        if st is Status.OPTIMAL or (st is Status.PRESCRIBED and (v is None or v.passed)):
+            return ""
+        numbers = "" if v is None else (
+            f": pose error {v.pose_error_norm:.2e}, loop closure {v.loop_closure:.2e}, collocation disagreement "
+            f"{v.collocation_error:.2e} (tolerance {v.tolerance:g})"
+        )
+        if st is Status.PRESCRIBED:  # its poses and their verification integrate the same polynomials
+            return (
+                f"the prescribed gait failed its verification{numbers}. Hint: the simulation and the verification "
+                f"are independent integrations of the same shapes and drift apart over the {self.cycles} cycle(s); "
+                "pass tighter rtol and atol to simulate_gait (prescribed.rtol, atol in a problem file), or a larger verify_tolerance."
             )
+        details = ""
+        if st is Status.VERIFICATION_FAILED and v is not None:
+            details = numbers
         elif st is Status.NOT_CONVERGED and r is not None:
             details = (
                 f" ({r.starts} starts; best: {r.ipopt_status}, constraint violation {r.constraint_violation:.2e} "

@@ -755,14 +755,7 @@ class Planner:
         )
 
     def _validate_target(self, target: Sequence[float] | None) -> np.ndarray | None:
-        pb = self.problem
-        if pb.needs_target:
-            if target is None:
-                raise InputError(f"objective={pb.objective!r} needs a target pose (x, y, theta)")
-            return validate_target(target)
-        if target is not None:
-            raise InputError(f"objective={pb.objective!r} maximises a displacement and takes no target; got target={target!r} (pass None)")
-        return None
+        return _checked_target(self.problem, target)
 
     def _select(self, stage: _Stage, attempts: list[_Attempt], g_star: np.ndarray | None) -> _Candidate:
         """The cheapest converged run that passes verification; else the cheapest converged, else the least infeasible.
@@ -841,4 +834,19 @@ def plan(swimmer: Swimmer, target: Sequence[float] | None, *, initial_guess: Gai
     **options
         Any keyword of :class:`Planner`.
     """
-    return Planner(swimmer, **options).solve(target, initial_guess=initial_guess, throw=throw)
+    if not isinstance(swimmer, Swimmer):
+        return Planner(swimmer, **options).solve(target, initial_guess=initial_guess, throw=throw)  # its error
+    problem, discretisation, solver = split_options(swimmer, options)
+    _checked_target(problem, target)  # before the NLP is built
+    return Planner(problem, discretisation, solver).solve(target, initial_guess=initial_guess, throw=throw)
+
+
+def _checked_target(pb: PlanningProblem, target: Sequence[float] | None) -> np.ndarray | None:
+    """The target as a float array (``None`` for the objectives without one), or an :class:`InputError`."""
+    if pb.needs_target:
+        if target is None:
+            raise InputError(f"objective={pb.objective!r} needs a target pose (x, y, theta)")
+        return validate_target(target)
+    if target is not None:
+        raise InputError(f"objective={pb.objective!r} maximises a displacement and takes no target; got target={target!r} (pass None)")
+    return None

@@ -29,8 +29,9 @@ import numpy as np
 from . import se2
 from ._collocation import basis
 from ._simulate import DEFAULT_ATOL, DEFAULT_RTOL
-from .body import Swimmer, check_integer, check_positive
+from .body import Swimmer, check_integer, check_positive, real_array
 from .errors import InputError, ShapeBoundsError
+from .limits import check_limit
 from .gait import PRESCRIBED_OBJECTIVE, Gait, Status
 from .options import DEFAULT_TOLERANCE, MAX_DEGREE
 from .verification import _interval_integrator, verify
@@ -56,9 +57,9 @@ class Fourier:
     sin: np.ndarray
 
     def __post_init__(self) -> None:
-        mean = np.asarray(self.mean, dtype=float).reshape(-1)
-        cos = np.atleast_2d(np.asarray(self.cos, dtype=float))
-        sin = np.atleast_2d(np.asarray(self.sin, dtype=float))
+        mean = real_array("Fourier coefficients: mean", self.mean, "a list of numbers, one per shape variable").reshape(-1)
+        cos = np.atleast_2d(real_array("Fourier coefficients: cos", self.cos, "a (harmonics, shape variables) array of numbers"))
+        sin = np.atleast_2d(real_array("Fourier coefficients: sin", self.sin, "a (harmonics, shape variables) array of numbers"))
         if cos.shape != sin.shape or cos.shape[1] != mean.size:
             raise InputError(
                 f"Fourier coefficients: cos and sin must both be (harmonics, {mean.size}) arrays, got {cos.shape} and {sin.shape}"
@@ -142,10 +143,7 @@ def _shape_function(sw: Swimmer, source: Any, duration: float, periodic: bool) -
         return shapes, 0
     if isinstance(source, str):
         raise InputError("shapes must be a callable, Fourier coefficients or sampled points; a string is never evaluated")
-    try:
-        samples = np.asarray(source, dtype=float)
-    except (TypeError, ValueError):
-        raise InputError(f"shapes must be a callable, Fourier coefficients or an (m, {n}) array of sampled shapes, got {type(source).__name__}") from None
+    samples = real_array("shapes", source, f"a callable, Fourier coefficients or an (m, {n}) array of sampled shapes")
     if samples.ndim != 2 or samples.shape[1] != n or samples.shape[0] < 3 or not np.all(np.isfinite(samples)):
         raise InputError(f"sampled shapes must be a finite (m, {n}) array with m >= 3 ({', '.join(sw.shape_names)}), got shape {samples.shape}")
     if periodic:
@@ -238,7 +236,11 @@ def simulate_gait(
         raise InputError(f"swimmer must be a gaitopt Swimmer, got {type(swimmer).__name__}")
     T = check_positive("duration", duration)
     tol = check_positive("shape_tolerance", shape_tolerance)
+    rtol, atol = check_positive("rtol", rtol), check_positive("atol", atol)  # before the integrator sees them
+    check_positive("verify_tolerance", verify_tolerance)
     cycles, intervals, degree = (check_integer(k, v, 1) for k, v in (("cycles", cycles), ("intervals", intervals), ("degree", degree)))
+    check_limit("cycles", cycles)  # the planner's limits: a simulation's time and memory grow with both
+    check_limit("intervals", intervals)
     if degree > MAX_DEGREE:
         raise InputError(f"degree must be at most {MAX_DEGREE}, got {degree}")
     if not isinstance(periodic, (bool, np.bool_)):

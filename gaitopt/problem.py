@@ -44,7 +44,7 @@ from typing import Any, Literal, Sequence, Union
 import numpy as np
 
 from . import se2
-from .body import Swimmer, check_integer, check_positive
+from .body import Swimmer, check_integer, check_positive, real_array
 from .errors import InputError
 from .limits import check_limit
 
@@ -375,10 +375,7 @@ def _problem_form(
     if direction is not None:
         if not target_free:
             raise InputError(f"direction is for the displacement and efficiency objectives, not {objective!r} (which takes a target)")
-        try:
-            w = np.asarray(direction, dtype=float).reshape(-1)
-        except (TypeError, ValueError):
-            raise InputError(f"direction must be 3 weights on (x, y, theta) or None, got {direction!r}") from None
+        w = real_array("direction", direction, "3 weights on (x, y, theta) or None").reshape(-1)
         if w.shape != (3,) or not np.all(np.isfinite(w)):
             raise InputError(f"direction must be 3 finite weights on (x, y, theta) or None, got {direction!r}")
         if not np.any(w != 0):
@@ -429,12 +426,7 @@ def _problem_form(
 
 def validate_target(target: Any) -> np.ndarray:
     """Return ``target = (x, y, theta)`` as a float array, or raise :class:`InputError`."""
-    if np.iscomplexobj(target):  # issue 16: numpy would drop the imaginary part with a warning
-        raise InputError(f"target must be 3 real numbers (x, y, theta), got {target!r}")
-    try:
-        g = np.asarray(target, dtype=float).reshape(-1)
-    except (TypeError, ValueError):
-        raise InputError(f"target must be 3 numbers (x, y, theta), got {target!r}") from None
+    g = real_array("target", target, "3 real numbers (x, y, theta)").reshape(-1)  # issue 16: no complex
     if g.shape != (3,) or not np.all(np.isfinite(g)):
         raise InputError(f"target must be 3 finite numbers (x, y, theta), got {target!r}")
     return g

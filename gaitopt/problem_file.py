@@ -75,8 +75,9 @@ from .gait import Gait
 from .ipopt_options import check_solver_options
 from .limits import MAX_FILE_BYTES, MAX_LINKS, check_limit, check_model_scales, read_limited
 from ._arithmetic import CONSTANTS, parse_number
+from ._simulate import DEFAULT_ATOL, DEFAULT_RTOL
 from .planner import Planner
-from .problem import TARGET_FREE_OBJECTIVES
+from .problem import OBJECTIVES, TARGET_FREE_OBJECTIVES
 
 EXPECT = ("success", "uncontrollable")
 
@@ -137,6 +138,8 @@ PRESCRIBED = (
     Key("cos", "list of lists", "coefficients of cos(k w t), w = 2 pi / T, k = 1, 2, ... (one shape each)", "-", "cos = [[0.3, 0.0]]"),
     Key("sin", "list of lists", "coefficients of sin(k w t)", "-", "sin = [[0.0, 0.3]]"),
     Key("samples", "list of lists", "instead of mean, cos, sin: shapes at t_j = j T / (m - 1), j = 0 .. m - 1", "-", "samples = [[0, 0], [0.3, 0], [0, 0]]"),
+    Key("rtol", NUMBER, "relative tolerance of the simulation and its verification (CVODES)", f"{DEFAULT_RTOL:g}", "rtol = 1e-12"),
+    Key("atol", NUMBER, "absolute tolerance of the simulation and its verification (CVODES)", f"{DEFAULT_ATOL:g}", "atol = 1e-13"),
 )
 DISCRETISATION = (
     Key("intervals", "integer", "collocation intervals N per cycle", None, "intervals = 60"),
@@ -416,6 +419,10 @@ def parse_problem(data: Mapping[str, Any], p: str) -> ProblemFile:
     if "prescribed" in data:
         return _prescribed_problem(p, data, model, params, sw, variables, description, expect)
     gait_t = _table(p, data, "gait")
+    _check_keys(p, gait_t, GAIT_KEYS, "[gait]")  # before the target: a misspelt objective is not a missing target
+    if "objective" in gait_t and gait_t["objective"] not in OBJECTIVES:
+        accepted = ", ".join(repr(o) for o in OBJECTIVES)
+        raise file_error(p, f"unknown objective {gait_t['objective']!r} in [gait]; accepted: {accepted}")
     target_free = gait_t.get("objective") in TARGET_FREE_OBJECTIVES
     target_t = _table(p, data, "target")
     _check_keys(p, target_t, TARGET_KEYS, "[target]")
@@ -428,7 +435,6 @@ def parse_problem(data: Mapping[str, Any], p: str) -> ProblemFile:
     else:
         target = tuple(number_in_file(p, target_t.get(k, 0.0), f"target.{k}", variables) for k in TARGET_KEYS)
 
-    _check_keys(p, gait_t, GAIT_KEYS, "[gait]")
     opts: dict[str, Any] = {}
     if "cycles" in gait_t:
         opts["cycles"] = _integer(p, gait_t["cycles"], "gait.cycles")
@@ -546,6 +552,11 @@ def _prescribed_problem(
     if "cycles" in table:
         kw["cycles"] = _integer(p, table["cycles"], "prescribed.cycles")
         _check_limits(p, {"cycles": kw["cycles"]}, "prescribed")
+    for key in ("rtol", "atol"):
+        if key in table:
+            kw[key] = number_in_file(p, table[key], f"prescribed.{key}", variables)
+            if not 0 < kw[key] < 1:
+                raise file_error(p, f"prescribed.{key} must be in (0, 1), got {kw[key]:g}")
     if "periodic" in table:
         if not isinstance(table["periodic"], bool):
             raise file_error(p, f"prescribed.periodic must be true or false, got {table['periodic']!r}")
@@ -560,7 +571,7 @@ def _prescribed_problem(
         return [[number_in_file(p, x, f"prescribed.{key}", variables) for x in r] for r in value]
 
     if "samples" in table:
-        shapes: Any = np.array(rows("samples"))
+        shapes: Any = rows("samples")  # a list of lists, checked by validate_shapes below (ragged ones too)
     else:
         missing = [k for k in ("mean", "cos", "sin") if k not in table]
         if missing:
@@ -568,8 +579,9 @@ def _prescribed_problem(
         if not isinstance(table["mean"], list):
             raise file_error(p, f"prescribed.mean must be a list of {sw.n_shape} numbers, got {table['mean']!r}")
         mean = [number_in_file(p, x, "prescribed.mean", variables) for x in table["mean"]]
+        cos, sin = rows("cos"), rows("sin")  # outside the try: their errors name the file already
         try:
-            shapes = Fourier(mean, rows("cos"), rows("sin"))
+            shapes = Fourier(mean, cos, sin)
         except InputError as exc:
             raise file_error(p, f"[prescribed]: {exc}") from None
     try:

@@ -102,3 +102,35 @@ def test_file_bounds_outside_the_model_are_refused(tmp_path, capsys, line):
 def test_the_documented_size_limits_hold_for_the_api(option, value):
     with pytest.raises(errors.InputError, match=rf"{option} = {value} is above the limit \d+ \(gaitopt.limits\)"):
         Planner(models.stretching(), **{option: value})
+
+
+# ------------------------------------------------------------------ a hostile user's review (session 8)
+@pytest.mark.parametrize(
+    "build, message",
+    [
+        (lambda sw: Planner(sw, objective="displacement", max_rate=2.0, direction=np.array([1 + 1j, 0, 0])), "direction must be 3 weights"),
+        (lambda sw: Planner(sw, objective="displacement", max_rate=2.0, direction=["1", "0", "0"]), "direction must be 3 weights"),
+        (lambda sw: Planner(sw, objective="displacement", max_rate=2.0, direction=[True, False, False]), "direction must be 3 weights"),
+        (lambda sw: Planner(sw, objective="displacement", direction=(1, 0, 0), max_energy=True), "max_energy must be a positive number"),
+        (lambda sw: Planner(sw, objective="displacement", direction=(1, 0, 0), max_energy="2"), "max_energy must be a positive number"),
+        (lambda sw: Planner(sw, duration="1"), "duration must be a positive number"),
+        (lambda sw: Planner(sw, duration=True), "duration must be a positive number"),
+    ],
+)
+def test_numbers_numpy_would_convert_silently_are_refused(build, message):
+    # complex (the imaginary part dropped with a warning), strings and booleans (float() takes them)
+    with pytest.raises(errors.InputError, match=message):
+        build(models.purcell())
+
+
+def test_a_target_the_objective_does_not_take_is_refused_before_the_nlp_is_built(monkeypatch):
+    from gaitopt import planner
+
+    def no_build(*args, **kwargs):
+        raise RuntimeError("the NLP was built")
+
+    monkeypatch.setattr(planner._Stage, "__init__", no_build)
+    with pytest.raises(errors.InputError, match="takes no target"):
+        plan(models.nlink(), (0.1, 0.0, 0.0), objective="efficiency")
+    with pytest.raises(errors.InputError, match="needs a target pose"):
+        plan(models.nlink(), None, objective="energy")

@@ -121,3 +121,47 @@ def test_bad_prescribed_gaits_are_refused(shapes, options, error, words):
     duration = options.pop("duration", 1.0)
     with pytest.raises(error, match=words):
         simulate_gait(models.purcell(), shapes, duration, **options)
+
+
+# ------------------------------------------------------------------ a hostile user's review (session 8)
+@pytest.mark.parametrize(
+    "mean, cos, sin, message",
+    [
+        ([0, 0], [[0.3, 0], [0.1]], [[0, 0.3], [0, 0]], "cos must be a \\(harmonics, shape variables\\) array"),
+        ("ab", [[0.3, 0]], [[0, 0.3]], "mean must be a list of numbers"),
+        ([0, 0], np.array([[0.3j, 0]]), [[0, 0.3]], "cos must be"),  # numpy would drop the imaginary part
+    ],
+)
+def test_fourier_coefficients_that_are_not_real_arrays_are_refused(mean, cos, sin, message):
+    with pytest.raises(errors.InputError, match=message):
+        Fourier(mean, cos, sin)
+
+
+@pytest.mark.parametrize(
+    "options, message",
+    [
+        ({"cycles": 10**6}, "cycles = 1000000 is above the limit"),
+        ({"intervals": 10**7}, "intervals = 10000000 is above the limit"),
+        ({"rtol": -1.0}, "rtol must be a positive"),
+        ({"atol": "x"}, "atol must be a positive number"),
+        ({"verify_tolerance": 0.0}, "verify_tolerance must be a positive"),
+    ],
+)
+def test_sizes_and_tolerances_are_checked_before_simulating(options, message):
+    circle = Fourier([0.0, 0.0], [[0.3, 0.0]], [[0.0, 0.3]])
+    with pytest.raises(errors.InputError, match=message):
+        simulate_gait(models.purcell(), circle, 1.0, **options)
+
+
+def test_ragged_samples_are_an_input_error():
+    with pytest.raises(errors.InputError, match="an \\(m, 2\\) array of sampled shapes"):
+        simulate_gait(models.purcell(), [[0.0, 0.0], [0.3], [0.0, 0.0]], 1.0)
+
+
+def test_a_prescribed_gait_that_fails_its_verification_says_why_and_what_to_tighten():
+    circle = Fourier([0.0, 0.0], [[0.3, 0.0]], [[0.0, 0.3]])
+    g = simulate_gait(models.purcell(), circle, 1.0, verify_tolerance=1e-14, intervals=16)
+    assert g.status is Status.PRESCRIBED and not g.verification.passed
+    text = g.failure()
+    assert "failed its verification: pose error" in text and "tighter rtol and atol" in text
+    assert simulate_gait(models.purcell(), circle, 1.0, intervals=16).failure() == ""  # verified: nothing to say

@@ -302,6 +302,12 @@ PURCELL = 'model = "purcell"\n'
         (PURCELL + '[prescribed]\nduration = 1.0\nmean = [0, 0]\ncos = [[0.1, 0]]\n', "missing: sin"),
         (PURCELL + '[target]\nx = 0.1\n[prescribed]\nduration = 1.0\nsamples = [[0, 0], [0.1, 0], [0, 0]]\n', "remove \\[target\\]"),
         (PURCELL + '[prescribed]\nduration = 1.0\nsamples = [[0, 0, 0], [0, 0, 0], [0, 0, 0]]\n', "\\(m, 2\\)"),
+        # a hostile user's review (session 8): ragged lists, a misspelt objective without a target, tolerances
+        (PURCELL + '[prescribed]\nduration = 1.0\nsamples = [[0, 0], [0.3], [0, 0]]\n', "\\(m, 2\\) array of sampled shapes"),
+        (PURCELL + '[prescribed]\nduration = 1.0\nmean = [0, 0]\ncos = [[0.3, 0.0], [0.1]]\nsin = [[0, 0.3], [0, 0]]\n', "cos must be"),
+        (PURCELL + '[gait]\nobjective = "efficency"\n', "unknown objective 'efficency' in \\[gait\\]; accepted: 'energy'"),
+        (PURCELL + '[gait]\nobjectve = "efficiency"\n', "unknown key 'objectve' in \\[gait\\]"),
+        (PURCELL + '[prescribed]\nduration = 1.0\nrtol = 2.0\nsamples = [[0, 0], [0.1, 0], [0, 0]]\n', "prescribed.rtol must be in \\(0, 1\\)"),
     ],
 )
 def test_problem_files_refuse_wrong_combinations_naming_the_file(tmp_path, text, words):
@@ -324,6 +330,10 @@ def test_prescribed_problem_file_through_the_cli(tmp_path, capsys):
     )
     gait = solve_problem(load_problem(path))
     assert gait.status is Status.PRESCRIBED and gait.cycles == 2 and gait.verification.passed
+    tight = tmp_path / "tight.toml"  # the integrators' tolerances are keys of [prescribed] too
+    tight.write_text(path.read_text().replace("cycles = 2\n", "cycles = 2\nrtol = 1e-12\natol = 1e-13\n"))
+    v = solve_problem(load_problem(tight)).verification
+    assert (v.rtol, v.atol) == (1e-12, 1e-13) and v.passed
     out = tmp_path / "given.json"
     assert main(["plan", str(path), "--quiet", "--json", str(out)]) == 0
     text = capsys.readouterr().out
