@@ -360,7 +360,7 @@ def _cmd_atlas(args: argparse.Namespace) -> int:
 
 def _cmd_shape_space(args: argparse.Namespace) -> int:
     from .plot_shape import shape_figure
-    from .shapespace import shape_space
+    from .shapespace import is_closed, shape_space
 
     gait = None
     if args.gait:
@@ -379,7 +379,9 @@ def _cmd_shape_space(args: argparse.Namespace) -> int:
           f"{space.frame} frame{''.join(f', {k} = {v:g}' for k, v in space.fixed.items())}")
     for k, d in enumerate(("x", "y", "theta")):
         print(f"  max |A_{d}| {np.abs(space.connection[:, :, k]).max():.4g}   max |CCF_{d}| {np.abs(space.ccf[..., k]).max():.4g}")
-    if gait is not None:
+    if gait is not None and not is_closed(gait):
+        print("  gait: a free stroke that does not return to its start shape (no CCF estimate: it is for closed loops)")
+    elif gait is not None:
         est = space.estimate(gait)
         print(f"  gait loop: CCF estimate ({', '.join(f'{c:+.4g}' for c in est.estimate)}), "
               f"true ({', '.join(f'{c:+.4g}' for c in est.true)}), relative error {est.relative_error:.2g}"

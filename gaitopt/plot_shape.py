@@ -24,7 +24,7 @@ from matplotlib.figure import Figure
 
 from .gait import Gait
 from .plot import draw_loop, shape_unit
-from .shapespace import ShapeFigure, ShapeSpace
+from .shapespace import ShapeFigure, ShapeSpace, is_closed
 
 DIRECTIONS = ("x", "y", "θ")
 _LOOP_SAMPLES = 400
@@ -110,8 +110,9 @@ def connection_fields(space: ShapeSpace, gait: Gait | None = None) -> Figure:
 def ccf_maps(space: ShapeSpace, gait: Gait | None = None) -> Figure:
     """Height maps of the CCF ``F' = [Z_i, Z_j]`` (x, y, theta) with a gait's loop on top.
 
-    With a gait, each panel's title compares the CCF estimate of the loop's displacement
-    (:meth:`ShapeSpace.estimate`) with the true one, in this frame.
+    With a gait that returns to its start shape, each panel's title compares the CCF
+    estimate of the loop's displacement (:meth:`ShapeSpace.estimate`) with the true one, in
+    this frame.
 
     Parameters
     ----------
@@ -125,7 +126,7 @@ def ccf_maps(space: ShapeSpace, gait: Gait | None = None) -> Figure:
 
     fig = Figure(figsize=(13, 4.4), layout="constrained")
     axes = _axes(fig, 3)
-    est = space.estimate(gait) if gait is not None else None
+    est = space.estimate(gait) if gait is not None and is_closed(gait) else None  # an open stroke encloses no area
     u_i, u_j = (shape_unit(v) for v in space.variables)
     area = f"{u_i}²" if u_i == u_j else f"{u_i}·{u_j}"
     for k, ax in enumerate(axes):

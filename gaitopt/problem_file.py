@@ -119,7 +119,7 @@ GAIT = (
     Key("cycles", "integer", "number K of repetitions of the gait", None, "cycles = 4"),
     Key("duration", f"{NUMBER}, or [T_min, T_max]", "cycle duration T, or a range the optimiser chooses from", None, "duration = [0.5, 2.0]"),
     Key("objective", "string", "`energy`, `effort`, `time` (to the target), `displacement` or `efficiency` (no target)", None, 'objective = "effort"'),
-    Key("start", "string or table", "`reference`, `free`, or a table of shape values", '"reference"', 'start = { sigma = "pi/4" }'),
+    Key("start", "string or table", "`reference`, `free`, or a table of shape values (variables left out: the reference shape's)", '"reference"', 'start = { sigma = "pi/4" }'),
     Key("lower", "table", "lower shape bounds (inside the model's), per shape variable", "model's", 'lower = { sigma = "pi/6" }'),
     Key("upper", "table", "upper shape bounds (inside the model's), per shape variable", "model's", 'upper = { sigma = "pi/2" }'),
     Key("max_rate", f"{NUMBER} or table", "bound on each shape rate |u_i|", "model's", "max_rate = 4.0"),
@@ -128,7 +128,7 @@ GAIT = (
     Key("transverse", "string", "`free`, or `zero` to pin the displacement's components outside `direction`", None, 'transverse = "zero"'),
     Key("max_energy", NUMBER, "energy budget per cycle (displacement)", None, "max_energy = 2.0"),
     Key("periodic", "boolean", "`false` for a free stroke: the shape need not return to its start (cycles = 1)", None, "periodic = false"),
-    Key("end", "string or table", "end shape of a free stroke: `free`, `start` or a table of shape values", '"free"', 'end = "start"'),
+    Key("end", "string or table", "end shape of a free stroke: `free`, `start` or a table of shape values (variables left out: the reference shape's)", '"free"', 'end = "start"'),
 )
 PRESCRIBED = (
     Key("duration", NUMBER, "cycle duration T", "required", "duration = 1.0"),
@@ -428,7 +428,7 @@ def parse_problem(data: Mapping[str, Any], p: str) -> ProblemFile:
     _check_keys(p, target_t, TARGET_KEYS, "[target]")
     target: tuple[float, ...] | None = None
     if target_free:
-        if target_t:
+        if "target" in data:  # even an empty table: the user meant one
             raise file_error(p, f"objective {gait_t['objective']!r} maximises a displacement and takes no [target]; remove it")
     elif not target_t:
         raise file_error(p, "missing [target] with x, y, theta")
@@ -551,6 +551,8 @@ def _prescribed_problem(
     kw: dict[str, Any] = {"duration": number_in_file(p, table["duration"], "prescribed.duration", variables)}
     if "cycles" in table:
         kw["cycles"] = _integer(p, table["cycles"], "prescribed.cycles")
+        if kw["cycles"] < 1:
+            raise file_error(p, f"prescribed.cycles must be an integer >= 1, got {kw['cycles']}")
         _check_limits(p, {"cycles": kw["cycles"]}, "prescribed")
     for key in ("rtol", "atol"):
         if key in table:
@@ -561,6 +563,8 @@ def _prescribed_problem(
         if not isinstance(table["periodic"], bool):
             raise file_error(p, f"prescribed.periodic must be true or false, got {table['periodic']!r}")
         kw["periodic"] = table["periodic"]
+        if not kw["periodic"] and kw.get("cycles", 1) != 1:
+            raise file_error(p, f"a free stroke (prescribed.periodic = false) is one horizon: prescribed.cycles must be 1, got {kw['cycles']}")
     if ("samples" in table) == any(k in table for k in ("mean", "cos", "sin")):
         raise file_error(p, "[prescribed] needs either samples = [[...], ...] or Fourier coefficients mean, cos, sin")
 
@@ -626,5 +630,8 @@ def solve_problem(problem: ProblemFile | str | Path, *, throw: bool = True, **ov
 
         if overrides:
             raise InputError(f"a prescribed gait takes no planner options, got {', '.join(overrides)}")
-        return simulate_gait(pb.swimmer, **pb.prescribed)
+        try:
+            return simulate_gait(pb.swimmer, **pb.prescribed)
+        except InputError as exc:  # found only by simulating (bounds, the shape tolerance): name the file
+            raise type(exc)(f"{pb.path}: {exc}") from None
     return pb.planner(**overrides).solve(None if pb.target is None else np.asarray(pb.target), throw=throw)

@@ -399,7 +399,19 @@ class LoopEstimate:
         return float(np.linalg.norm(w * self.error) / np.linalg.norm(w * self.true))
 
 
+def is_closed(gait: Gait) -> bool:
+    """Whether a gait's shape returns to its start: periodic, or a free stroke ending where it began.
+
+    Parameters
+    ----------
+    gait
+        The gait.
+    """
+    return gait.periodic or (gait.end_shape is not None and bool(np.allclose(gait.end_shape, gait.start_shape, rtol=0.0, atol=1e-9)))
+
+
 @dataclass(frozen=True, eq=False)
+
 class ShapeSpace:
     """Fields over a 2-D shape space (or slice) on a uniform grid, in one body frame.
 
@@ -580,8 +592,18 @@ class ShapeSpace:
         -------
         LoopEstimate
             Both in this frame; the true displacement is conjugated by ``beta(s0)``.
+
+        Raises
+        ------
+        InputError
+            ``loop`` is a free stroke that does not return to its start shape (:func:`is_closed`).
         """
         if isinstance(loop, Gait):
+            if not is_closed(loop):
+                raise InputError(
+                    "the CCF estimate is for closed loops; this gait is a free stroke that ends at "
+                    f"{tuple(round(float(v), 6) for v in loop.shapes[-1])}, not at its start shape"
+                )
             P, off = self.project(loop)
             P = P[:-1]
             g_model = loop.cycle_displacement

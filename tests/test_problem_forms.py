@@ -291,6 +291,7 @@ PURCELL = 'model = "purcell"\n'
     "text, words",
     [
         (PURCELL + '[target]\nx = 0.1\n[gait]\nobjective = "displacement"\nmax_rate = 2.0\n', "takes no \\[target\\]"),
+        (PURCELL + '[target]\n[gait]\nobjective = "displacement"\nmax_rate = 2.0\n', "takes no \\[target\\]"),  # an empty one too
         (PURCELL + '[gait]\nobjective = "efficiency"\nperiodic = false\n', "periodic gaits only"),
         (PURCELL + '[gait]\nobjective = "displacement"\nmax_rate = 1.0\ndirection = { x = 0 }\n', "all zero"),
         (PURCELL + '[gait]\nobjective = "displacement"\nmax_rate = 1.0\ndirection = { z = 1 }\n', "unknown key 'z' in gait.direction"),
@@ -308,6 +309,8 @@ PURCELL = 'model = "purcell"\n'
         (PURCELL + '[gait]\nobjective = "efficency"\n', "unknown objective 'efficency' in \\[gait\\]; accepted: 'energy'"),
         (PURCELL + '[gait]\nobjectve = "efficiency"\n', "unknown key 'objectve' in \\[gait\\]"),
         (PURCELL + '[prescribed]\nduration = 1.0\nrtol = 2.0\nsamples = [[0, 0], [0.1, 0], [0, 0]]\n', "prescribed.rtol must be in \\(0, 1\\)"),
+        (PURCELL + '[prescribed]\nduration = 1.0\ncycles = 0\nsamples = [[0, 0], [0.1, 0], [0, 0]]\n', "prescribed.cycles must be an integer >= 1"),
+        (PURCELL + '[prescribed]\nduration = 1.0\ncycles = 2\nperiodic = false\nsamples = [[0, 0], [0.1, 0], [0.2, 0]]\n', "prescribed.cycles must be 1"),
     ],
 )
 def test_problem_files_refuse_wrong_combinations_naming_the_file(tmp_path, text, words):
@@ -318,6 +321,16 @@ def test_problem_files_refuse_wrong_combinations_naming_the_file(tmp_path, text,
     with pytest.raises(errors.ProblemFileError, match=words) as info:
         load_problem(path)
     assert str(path) in str(info.value)
+
+
+def test_a_prescribed_file_whose_gait_leaves_the_bounds_names_the_file(tmp_path):
+    from gaitopt import solve_problem
+
+    path = tmp_path / "wide.toml"  # found only by sampling the gait: at solve time, still naming the file
+    path.write_text(PURCELL + '[prescribed]\nduration = 1.0\nmean = [0.0, 0.0]\ncos = [[3.0, 0.0]]\nsin = [[0.0, 0.3]]\n')
+    with pytest.raises(errors.ShapeBoundsError, match="outside the model's bounds") as info:
+        solve_problem(path)
+    assert str(info.value).startswith(str(path))
 
 
 def test_prescribed_problem_file_through_the_cli(tmp_path, capsys):

@@ -209,3 +209,20 @@ def test_cli_shape_space(purcell_gait, tmp_path, capsys):
     assert main(["shape-space", "stretching", "--plot", str(out)]) == 2
     assert "--fixed NAME=VALUE" in capsys.readouterr().err
     assert main(["shape-space", "sliding", "--gait", str(gait_file), "--plot", str(out)]) == 2
+
+
+def test_an_open_stroke_has_no_ccf_estimate_but_is_drawn(tmp_path, capsys):
+    # a hostile user's review (session 8): the area integral needs a closed loop
+    from gaitopt.cli import main
+
+    sw = models.purcell()
+    open_stroke = gaitopt.simulate_gait(sw, [[0.0, 0.0], [0.3, 0.1], [0.4, 0.4]], 1.0, periodic=False)
+    closed = gaitopt.simulate_gait(sw, gaitopt.Fourier([0.0, 0.0], [[0.3, 0.0]], [[0.0, 0.3]]), 1.0)
+    assert not ss.is_closed(open_stroke) and ss.is_closed(closed)
+    space = gaitopt.shape_space(sw, grid=11)
+    with pytest.raises(InputError, match="the CCF estimate is for closed loops"):
+        space.estimate(open_stroke)
+    path = tmp_path / "open.json"
+    open_stroke.save(path)
+    assert main(["shape-space", "purcell", "--grid", "11", "--gait", str(path), "--plot", str(tmp_path / "open.png")]) == 0
+    assert "no CCF estimate" in capsys.readouterr().out and (tmp_path / "open.png").stat().st_size > 5000
