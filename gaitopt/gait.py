@@ -80,10 +80,14 @@ class Verification:
     tolerance
         The accepted size of the pose error, loop closure and collocation disagreement.
     passed
-        Whether ``pose_error_norm``, ``loop_closure`` and ``collocation_error`` are all below
-        ``tolerance``, and ``energy_error`` below ``energy_tolerance``.
+        Whether ``pose_error_norm``, ``loop_closure``, ``collocation_error`` and
+        ``bound_violation`` are all below ``tolerance``, and ``energy_error`` below
+        ``energy_tolerance``.
     energy_tolerance
         The accepted relative difference between the stored and the recomputed energy.
+    bound_violation
+        How far the gait's shape polynomials leave the model's shape bounds (sampled densely
+        on every interval, its ends included); 0 inside them.
     """
 
     pose_error: tuple[float, float, float]
@@ -98,6 +102,7 @@ class Verification:
     tolerance: float
     passed: bool
     energy_tolerance: float = DEFAULT_ENERGY_TOLERANCE
+    bound_violation: float = 0.0  # a default: gait files written before it was checked still load
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dictionary (see :meth:`from_dict`)."""
@@ -429,14 +434,18 @@ class Gait:
             return ""
         numbers = "" if v is None else (
             f": pose error {v.pose_error_norm:.2e}, loop closure {v.loop_closure:.2e}, collocation disagreement "
-            f"{v.collocation_error:.2e} (tolerance {v.tolerance:g})"
+            f"{v.collocation_error:.2e}{f', shapes {v.bound_violation:.2e} outside the bounds' if v.bound_violation else ''} (tolerance {v.tolerance:g})"
         )
         if st is Status.PRESCRIBED:  # its poses and their verification integrate the same polynomials
-            return (
-                f"the prescribed gait failed its verification{numbers}. Hint: the simulation and the verification "
-                f"are independent integrations of the same shapes and drift apart over the {self.cycles} cycle(s); "
-                "pass tighter rtol and atol to simulate_gait (prescribed.rtol, atol in a problem file), or a larger verify_tolerance."
-            )
+            if v.bound_violation > v.tolerance:
+                hint = "its shapes leave the model's bounds (simulated with check_bounds=False), where the model is not valid"
+            else:
+                hint = (
+                    "the simulation and the verification are independent integrations of the same shapes and drift apart "
+                    f"over the {self.cycles} cycle(s); pass tighter rtol and atol to simulate_gait (prescribed.rtol, atol "
+                    "in a problem file), or a larger verify_tolerance"
+                )
+            return f"the prescribed gait failed its verification{numbers}. Hint: {hint}."
         details = ""
         if st is Status.VERIFICATION_FAILED and v is not None:
             details = numbers
@@ -600,6 +609,8 @@ class Gait:
         if v is not None:
             closure = "loop closure" if self.periodic else "end-shape error"
             lines.append(f"  verified      pose error {v.pose_error_norm:.2e}, {closure} {v.loop_closure:.2e}, energy rel. diff {v.energy_error:.1e} ({v.integrator})")
+            if v.bound_violation:
+                lines.append(f"  bounds        the shapes leave the model's bounds by up to {v.bound_violation:.2e}")
         r = self.solver
         if r is not None:
             objs = r.start_objectives

@@ -217,7 +217,8 @@ def simulate_gait(
     shape_tolerance
         Largest accepted distance between the polynomials and ``s(t)`` between the nodes.
     check_bounds
-        Refuse shapes outside the model's bounds (:class:`~gaitopt.errors.ShapeBoundsError`).
+        Refuse shapes outside the model's bounds (:class:`~gaitopt.errors.ShapeBoundsError`);
+        with ``False`` such a gait is simulated, and its verification fails on the bounds.
     verify_tolerance
         Tolerance of the verification (:func:`gaitopt.verify`).
     rtol, atol

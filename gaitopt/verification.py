@@ -6,7 +6,8 @@ cycles with an adaptive integrator (CVODES, Adams, tight tolerances), which shar
 collocation equations but the model's connection and metric. Reported: the pose error
 against the target, the loop closure ``|s(KT) - s(0)|`` (for a free stroke, the distance
 from the shape it must end at, 0 for a free end), the recomputed energy, and
-the distance from the collocation's own cycle displacement.
+the distance from the collocation's own cycle displacement, and how far the shape
+polynomials leave the model's shape bounds.
 """
 
 from __future__ import annotations
@@ -26,6 +27,9 @@ from .flow import Flow, FlowComparison, parse_flow, stokes_verification
 from .gait import Gait, Verification
 from .options import DEFAULT_ENERGY_TOLERANCE, DEFAULT_TOLERANCE
 from ._simulate import DEFAULT_ATOL, DEFAULT_RTOL, INTEGRATOR_LABEL, integrator, rhs
+
+
+_BOUND_SAMPLES = 33  # points per interval, its ends included, at which the shapes are checked against the bounds
 
 
 def _interval_integrator(sw: Swimmer, degree: int, scheme: str, rtol: float, atol: float, at: tuple[float, ...] = (1.0,)) -> ca.Function:
@@ -193,8 +197,13 @@ def verify_polynomials(
     collocation_end = node_poses[-1].T @ basis(degree, scheme).D  # g(T) of the collocation polynomials
     coll = float(np.linalg.norm(first_cycle_end - collocation_end))
     e_err = abs(integrated_energy - energy) / max(abs(energy), 1e-300)
+    # the shape polynomials against the model's bounds, not through the NLP's bound rows (a
+    # free stroke's end was once left unbounded)
+    dense = np.einsum("mj,kjn->kmn", basis(degree, scheme).values(np.linspace(0.0, 1.0, _BOUND_SAMPLES)), node_shapes)
+    outside = float(max(np.max(np.asarray(sw.lower) - dense, initial=0.0), np.max(dense - np.asarray(sw.upper), initial=0.0)))
     passed = bool(
         np.linalg.norm(err) <= tolerance and closure <= tolerance and coll <= tolerance and e_err <= energy_tolerance
+        and outside <= tolerance
     )
     return Verification(
         pose_error=tuple(float(e) for e in err),
@@ -209,6 +218,7 @@ def verify_polynomials(
         tolerance=float(tolerance),
         passed=passed,
         energy_tolerance=float(energy_tolerance),
+        bound_violation=outside,
     )
 
 

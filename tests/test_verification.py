@@ -41,3 +41,16 @@ def test_interval_defects_of_a_converged_gait_are_tiny_and_local(gaits):
     d = interval_defects(g)
     assert d.shape == (g.intervals,)
     assert np.all(d >= 0) and d.sum() < 1e-6
+
+
+def test_verification_checks_the_shapes_against_the_model_bounds():
+    # independent of the NLP's bound rows (a free stroke's end was once left unbounded)
+    import gaitopt
+
+    sw = gaitopt.models.purcell()
+    wide = gaitopt.simulate_gait(sw, gaitopt.Fourier([0.0, 0.0], [[2.5, 0.0]], [[0.0, 0.3]]), 1.0, check_bounds=False, intervals=16)
+    v = wide.verification
+    assert v.bound_violation == pytest.approx(2.5 - sw.upper[0], rel=1e-6) and not v.passed
+    assert "outside the bounds" in wide.failure() and "check_bounds=False" in wide.failure()
+    inside = gaitopt.simulate_gait(sw, gaitopt.Fourier([0.0, 0.0], [[0.3, 0.0]], [[0.0, 0.3]]), 1.0, intervals=16)
+    assert inside.verification.bound_violation == 0.0 and inside.verification.passed
