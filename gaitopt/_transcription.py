@@ -202,10 +202,10 @@ class Transcription:
         ineqs = [ca.vec(bern)]
         lbg = [np.zeros(n_eq), np.tile(pb.lower, (d - 1) * N)]
         ubg = [np.zeros(n_eq), np.tile(pb.upper, (d - 1) * N)]
-        if pb.end is EndCondition.FREE:
+        if pb.end is EndCondition.FREE and self.basis.tau[-1] < 1:
             # the last Bernstein coefficient of an interval is its end value: the next interval's
             # start node elsewhere, s0 or the end shape otherwise, but here bounded by nothing
-            # (not a node of the Legendre scheme)
+            # (not a node of the Legendre scheme; Radau's last node is bounded as a variable)
             ineqs.append(s_end[:, -1])
             lbg.append(np.asarray(pb.lower, float))
             ubg.append(np.asarray(pb.upper, float))

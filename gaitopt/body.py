@@ -19,7 +19,6 @@ special treatment: only ``dp/ds`` at fixed ``eta`` enters the velocity.
 from __future__ import annotations
 
 import reprlib
-
 from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Any, Callable, Hashable, Iterator, Mapping, Sequence, TypeVar
@@ -65,10 +64,7 @@ T = TypeVar("T")
 
 
 def _as_float_vector(values: Any, name: str, size: int) -> np.ndarray:
-    try:
-        arr = np.asarray(values, dtype=float).reshape(-1)
-    except (TypeError, ValueError):
-        raise InputError(f"{name} must be {size} numbers, got {values!r}") from None
+    arr = real_array(name, values, f"{size} numbers").reshape(-1)
     if arr.size != size:
         raise InputError(f"{name} must have {size} entries, got {arr.size}: {values!r}")
     return arr
@@ -436,7 +432,7 @@ def check_positive(name: str, value: Any) -> float:
     value
         The value to check.
     """
-    if isinstance(value, (bool, np.bool_, str, bytes, complex, np.complexfloating)):  # float() would take them
+    if isinstance(value, _NOT_REAL) or (isinstance(value, np.ndarray) and value.dtype.kind in "bcUS"):  # float() would take them
         raise InputError(f"{name} must be a positive number, got {value!r}")
     try:
         v = float(value)
@@ -479,8 +475,10 @@ def check_integer(name: str, value: Any, minimum: int, maximum: int | None = Non
 def real_array(name: str, value: Any, expected: str) -> np.ndarray:
     """Return ``value`` as a float array, refusing what numpy would convert silently or fail on.
 
-    Strings, booleans and complex numbers (numpy would drop the imaginary part with a
-    warning) are refused, and so are ragged nestings; shape and finiteness are the caller's.
+    Strings, booleans (alone or among numbers, which numpy upcasts), complex numbers (numpy
+    would drop the imaginary part with a warning), dates and ragged nestings are refused;
+    real numbers of any type (numpy's, ``Fraction``, ``Decimal``) are converted. Shape and
+    finiteness are the caller's.
 
     Parameters
     ----------
@@ -498,12 +496,28 @@ def real_array(name: str, value: Any, expected: str) -> np.ndarray:
     """
     try:
         raw = np.asarray(value)  # ValueError for a ragged nesting
-    except (TypeError, ValueError):
-        raw = None
-    # kinds: b bool, c complex, U/S strings, O objects (mixed, e.g. a bool among numbers)
-    if raw is None or raw.dtype.kind in "bcUSO":
-        raise InputError(f"{name} must be {expected}, got {reprlib.repr(value)}")
-    return np.asarray(raw, dtype=float)
+        # kinds: b bool, c complex, U/S strings, M/m dates and durations, V raw bytes
+        ok = raw.dtype.kind not in "bcUSMmV" and not any(isinstance(x, _NOT_REAL) for x in _leaves(value, raw))
+        if ok:
+            return np.asarray(raw, dtype=float)
+    except (TypeError, ValueError, ArithmeticError):
+        pass
+    raise InputError(f"{name} must be {expected}, got {reprlib.repr(value)}")
+
+
+_NOT_REAL = (bool, np.bool_, str, bytes, complex, np.complexfloating)
+
+
+def _leaves(value: Any, raw: np.ndarray) -> Iterator[Any]:
+    """The scalars of a nesting of lists and tuples (numpy upcasts a bool among numbers), or of an object array."""
+    if raw.dtype.kind == "O":
+        yield from raw.ravel().tolist()
+    elif isinstance(value, (list, tuple)):
+        for item in value:
+            if isinstance(item, (list, tuple)):
+                yield from _leaves(item, raw)
+            else:
+                yield item
 
 
 def frozen_array(a: Any) -> np.ndarray:

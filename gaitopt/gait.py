@@ -433,19 +433,22 @@ class Gait:
         if st is Status.OPTIMAL or (st is Status.PRESCRIBED and (v is None or v.passed)):
             return ""
         numbers = "" if v is None else (
-            f": pose error {v.pose_error_norm:.2e}, loop closure {v.loop_closure:.2e}, collocation disagreement "
-            f"{v.collocation_error:.2e}{f', shapes {v.bound_violation:.2e} outside the bounds' if v.bound_violation else ''} (tolerance {v.tolerance:g})"
+            f": pose error {v.pose_error_norm:.2e}, {'loop closure' if self.periodic else 'end-shape error'} {v.loop_closure:.2e}, "
+            f"collocation disagreement {v.collocation_error:.2e}"
+            + (f", shapes {v.bound_violation:.2e} outside the bounds" if v.bound_violation > v.tolerance else "")
+            + f" (tolerance {v.tolerance:g}), energy rel. diff {v.energy_error:.1e} (tolerance {v.energy_tolerance:g})"
         )
         if st is Status.PRESCRIBED:  # its poses and their verification integrate the same polynomials
+            hints = []
             if v.bound_violation > v.tolerance:
-                hint = "its shapes leave the model's bounds (simulated with check_bounds=False), where the model is not valid"
-            else:
-                hint = (
+                hints.append("its shapes leave the model's bounds (simulated with check_bounds=False), where the model is not valid")
+            if max(v.pose_error_norm, v.loop_closure, v.collocation_error) > v.tolerance or v.energy_error > v.energy_tolerance:
+                hints.append(
                     "the simulation and the verification are independent integrations of the same shapes and drift apart "
                     f"over the {self.cycles} cycle(s); pass tighter rtol and atol to simulate_gait (prescribed.rtol, atol "
                     "in a problem file), or a larger verify_tolerance"
                 )
-            return f"the prescribed gait failed its verification{numbers}. Hint: {hint}."
+            return f"the prescribed gait failed its verification{numbers}. Hint: {'; '.join(hints)}."
         details = ""
         if st is Status.VERIFICATION_FAILED and v is not None:
             details = numbers
@@ -609,7 +612,7 @@ class Gait:
         if v is not None:
             closure = "loop closure" if self.periodic else "end-shape error"
             lines.append(f"  verified      pose error {v.pose_error_norm:.2e}, {closure} {v.loop_closure:.2e}, energy rel. diff {v.energy_error:.1e} ({v.integrator})")
-            if v.bound_violation:
+            if v.bound_violation > v.tolerance:  # IPOPT's bound relaxation leaves ~1e-11 on gaits that ride a bound
                 lines.append(f"  bounds        the shapes leave the model's bounds by up to {v.bound_violation:.2e}")
         r = self.solver
         if r is not None:

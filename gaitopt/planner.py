@@ -834,11 +834,14 @@ def plan(swimmer: Swimmer, target: Sequence[float] | None, *, initial_guess: Gai
     **options
         Any keyword of :class:`Planner`.
     """
-    if not isinstance(swimmer, Swimmer):
-        return Planner(swimmer, **options).solve(target, initial_guess=initial_guess, throw=throw)  # its error
-    problem, discretisation, solver = split_options(swimmer, options)
-    _checked_target(problem, target)  # before the NLP is built
-    return Planner(problem, discretisation, solver).solve(target, initial_guess=initial_guess, throw=throw)
+    # the target is checked against the objective before the NLP is built
+    if isinstance(swimmer, Swimmer) and not {"discretisation", "solver"} & options.keys():
+        problem, discretisation, solver = split_options(swimmer, options)
+        _checked_target(problem, target)
+        return Planner(problem, discretisation, solver).solve(target, initial_guess=initial_guess, throw=throw)
+    if isinstance(swimmer, PlanningProblem):
+        _checked_target(swimmer, target)
+    return Planner(swimmer, **options).solve(target, initial_guess=initial_guess, throw=throw)  # or Planner's error
 
 
 def _checked_target(pb: PlanningProblem, target: Sequence[float] | None) -> np.ndarray | None:

@@ -132,9 +132,10 @@ def _shape_function(sw: Swimmer, source: Any, duration: float, periodic: bool) -
             out = []
             for ti in np.asarray(t, float):
                 try:
-                    s = np.asarray(source(float(ti)), dtype=float).reshape(-1)
+                    value = source(float(ti))
                 except (TypeError, ValueError) as exc:
                     raise InputError(f"shapes(t) must return {n} numbers, failed at t = {ti:g}: {exc}") from None
+                s = real_array(f"shapes(t) at t = {ti:g}", value, f"{n} numbers ({', '.join(sw.shape_names)})").reshape(-1)
                 if s.shape != (n,) or not np.all(np.isfinite(s)):
                     raise InputError(f"shapes(t) must return {n} finite numbers ({', '.join(sw.shape_names)}), got {s!r} at t = {ti:g}")
                 out.append(s)
@@ -156,6 +157,41 @@ def _shape_function(sw: Swimmer, source: Any, duration: float, periodic: bool) -
         fourier = _fourier_from_samples(samples)
         return (lambda t: fourier.shapes(t, duration)), 0
     return _hermite(samples, duration), samples.shape[0] - 1
+
+
+def check_tolerance(name: str, value: Any) -> float:
+    """An integrator tolerance (``rtol``, ``atol``) as a float in (0, 1), or :class:`InputError`.
+
+    Parameters
+    ----------
+    name
+        How the value is named in the error message.
+    value
+        The value to check.
+    """
+    v = check_positive(name, value)
+    if v >= 1:
+        raise InputError(f"{name} must be in (0, 1), got {value!r}")
+    return v
+
+
+def check_cycles(cycles: Any, periodic: Any) -> int:
+    """The number of cycles K of a prescribed gait, checked with its periodicity, or :class:`InputError`.
+
+    Parameters
+    ----------
+    cycles
+        K, an integer from 1 to the planner's limit (:mod:`gaitopt.limits`).
+    periodic
+        ``True`` or ``False``; a free stroke (``False``) is one horizon, K = 1.
+    """
+    cycles = check_integer("cycles", cycles, 1)
+    check_limit("cycles", cycles)  # the planner's limit: a simulation's time grows with it
+    if not isinstance(periodic, (bool, np.bool_)):
+        raise InputError(f"periodic must be True or False, got {periodic!r}")
+    if not periodic and cycles != 1:
+        raise InputError(f"a free stroke (periodic=False) is one horizon: cycles must be 1, got {cycles}")
+    return cycles
 
 
 def validate_shapes(swimmer: Swimmer, shapes: ShapeSource, duration: float, periodic: bool = True) -> None:
@@ -228,8 +264,9 @@ def simulate_gait(
     ------
     InputError
         A shape source of the wrong size or kind, a non-positive duration, ``cycles > 1``
-        for a free stroke, a "periodic" gait that does not close, or polynomials farther
-        than ``shape_tolerance`` from ``s(t)``.
+        for a free stroke, ``cycles`` or ``intervals`` above :mod:`gaitopt.limits`, ``rtol``
+        or ``atol`` outside (0, 1), a non-positive ``verify_tolerance``, a "periodic" gait
+        that does not close, or polynomials farther than ``shape_tolerance`` from ``s(t)``.
     ShapeBoundsError
         The gait leaves the model's shape bounds (with ``check_bounds``).
     """
@@ -237,22 +274,19 @@ def simulate_gait(
         raise InputError(f"swimmer must be a gaitopt Swimmer, got {type(swimmer).__name__}")
     T = check_positive("duration", duration)
     tol = check_positive("shape_tolerance", shape_tolerance)
-    rtol, atol = check_positive("rtol", rtol), check_positive("atol", atol)  # before the integrator sees them
+    rtol, atol = check_tolerance("rtol", rtol), check_tolerance("atol", atol)  # before the integrator sees them
     check_positive("verify_tolerance", verify_tolerance)
-    cycles, intervals, degree = (check_integer(k, v, 1) for k, v in (("cycles", cycles), ("intervals", intervals), ("degree", degree)))
-    check_limit("cycles", cycles)  # the planner's limits: a simulation's time and memory grow with both
-    check_limit("intervals", intervals)
+    cycles = check_cycles(cycles, periodic)
+    intervals, degree = (check_integer(k, v, 1) for k, v in (("intervals", intervals), ("degree", degree)))
+    check_limit("intervals", intervals)  # the planner's limit: a simulation's time and memory grow with it
     if degree > MAX_DEGREE:
         raise InputError(f"degree must be at most {MAX_DEGREE}, got {degree}")
-    if not isinstance(periodic, (bool, np.bool_)):
-        raise InputError(f"periodic must be True or False, got {periodic!r}")
-    if not periodic and cycles != 1:
-        raise InputError(f"a free stroke (periodic=False) is one horizon: cycles must be 1, got {cycles}")
     sw, n, N, d = swimmer, swimmer.n_shape, intervals, degree
     s_of_t, pieces = _shape_function(sw, shapes, T, bool(periodic))
     if pieces:  # a Hermite curve of that many cubic pieces: align the intervals with them
         N = pieces * -(-N // pieces)
         d = max(d, 3)
+        check_limit("intervals", N, "intervals (at least one per piece between samples)")
 
     b = basis(d, SCHEME)
     mesh = np.linspace(0.0, 1.0, N + 1)

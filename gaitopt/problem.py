@@ -172,12 +172,15 @@ class PlanningProblem:
 def _bounds(sw: Swimmer, value: Any, default: np.ndarray, name: str) -> np.ndarray:
     if value is None:
         return np.array(default, dtype=float)
-    try:
-        arr = np.asarray(value, dtype=float).reshape(-1)
-    except (TypeError, ValueError):
-        raise InputError(f"{name} must be {sw.n_shape} numbers, got {value!r}") from None
+    arr = real_array(name, value, f"{sw.n_shape} numbers ({', '.join(sw.shape_names)})").reshape(-1)
     if arr.size != sw.n_shape or not np.all(np.isfinite(arr)):
         raise InputError(f"{name} must be {sw.n_shape} finite numbers ({', '.join(sw.shape_names)}), got {value!r}")
+    for var, v, lo, hi in zip(sw.shape_names, arr, sw.lower, sw.upper):
+        if not lo <= v <= hi:  # the model is valid there only (its verification checks the same bounds)
+            raise InputError(
+                f"{name} of {var} = {v:g} is outside the model's bounds [{lo:g}, {hi:g}] "
+                "(planning bounds narrow the model's; widen them with the model's parameters)"
+            )
     return arr
 
 
@@ -260,8 +263,7 @@ def make_problem(
         raise InputError(f"swimmer must be a gaitopt Swimmer, got {type(swimmer).__name__}")
     cycles = check_integer("cycles", cycles, 1)
     check_limit("cycles", cycles)
-    if objective not in OBJECTIVES:
-        raise InputError(f"unknown objective {objective!r}; accepted: {', '.join(OBJECTIVES)}")
+    check_objective(objective)
     if isinstance(duration, (list, tuple, np.ndarray)):
         if len(duration) != 2:
             raise InputError(f"duration must be a number or a range (T_min, T_max), got {duration!r}")
@@ -422,6 +424,18 @@ def _problem_form(
         "end": end_kind,
         "end_shape": end_shape,
     }
+
+
+def check_objective(objective: Any) -> None:
+    """Raise :class:`InputError` unless ``objective`` is one of :data:`OBJECTIVES`.
+
+    Parameters
+    ----------
+    objective
+        The value to check.
+    """
+    if not isinstance(objective, str) or objective not in OBJECTIVES:
+        raise InputError(f"unknown objective {objective!r}; accepted: {', '.join(OBJECTIVES)}")
 
 
 def validate_target(target: Any) -> np.ndarray:

@@ -77,7 +77,7 @@ from .limits import MAX_FILE_BYTES, MAX_LINKS, check_limit, check_model_scales, 
 from ._arithmetic import CONSTANTS, parse_number
 from ._simulate import DEFAULT_ATOL, DEFAULT_RTOL
 from .planner import Planner
-from .problem import OBJECTIVES, TARGET_FREE_OBJECTIVES
+from .problem import TARGET_FREE_OBJECTIVES, check_objective
 
 EXPECT = ("success", "uncontrollable")
 
@@ -138,8 +138,8 @@ PRESCRIBED = (
     Key("cos", "list of lists", "coefficients of cos(k w t), w = 2 pi / T, k = 1, 2, ... (one shape each)", "-", "cos = [[0.3, 0.0]]"),
     Key("sin", "list of lists", "coefficients of sin(k w t)", "-", "sin = [[0.0, 0.3]]"),
     Key("samples", "list of lists", "instead of mean, cos, sin: shapes at t_j = j T / (m - 1), j = 0 .. m - 1", "-", "samples = [[0, 0], [0.3, 0], [0, 0]]"),
-    Key("rtol", NUMBER, "relative tolerance of the simulation and its verification (CVODES)", f"{DEFAULT_RTOL:g}", "rtol = 1e-12"),
-    Key("atol", NUMBER, "absolute tolerance of the simulation and its verification (CVODES)", f"{DEFAULT_ATOL:g}", "atol = 1e-13"),
+    Key("rtol", NUMBER, "relative tolerance of the simulation and its verification (CVODES), in (0, 1)", f"{DEFAULT_RTOL:g}", "rtol = 1e-12"),
+    Key("atol", NUMBER, "absolute tolerance of the simulation and its verification (CVODES), in (0, 1)", f"{DEFAULT_ATOL:g}", "atol = 1e-13"),
 )
 DISCRETISATION = (
     Key("intervals", "integer", "collocation intervals N per cycle", None, "intervals = 60"),
@@ -420,9 +420,11 @@ def parse_problem(data: Mapping[str, Any], p: str) -> ProblemFile:
         return _prescribed_problem(p, data, model, params, sw, variables, description, expect)
     gait_t = _table(p, data, "gait")
     _check_keys(p, gait_t, GAIT_KEYS, "[gait]")  # before the target: a misspelt objective is not a missing target
-    if "objective" in gait_t and gait_t["objective"] not in OBJECTIVES:
-        accepted = ", ".join(repr(o) for o in OBJECTIVES)
-        raise file_error(p, f"unknown objective {gait_t['objective']!r} in [gait]; accepted: {accepted}")
+    if "objective" in gait_t:
+        try:
+            check_objective(gait_t["objective"])
+        except InputError as exc:
+            raise file_error(p, f"[gait]: {exc}") from None
     target_free = gait_t.get("objective") in TARGET_FREE_OBJECTIVES
     target_t = _table(p, data, "target")
     _check_keys(p, target_t, TARGET_KEYS, "[target]")
@@ -539,7 +541,7 @@ def _prescribed_problem(
     p: str, data: Mapping[str, Any], model: str, params: dict[str, Any], sw: Swimmer, variables: Mapping[str, float], description: str, expect: str
 ) -> ProblemFile:
     """A problem file's ``[prescribed]`` gait: the keywords of :func:`gaitopt.simulate_gait`, checked."""
-    from .prescribed import Fourier, validate_shapes
+    from .prescribed import Fourier, check_cycles, check_tolerance, validate_shapes
 
     for key in ("target", "gait", "solver"):
         if key in data:
@@ -551,20 +553,20 @@ def _prescribed_problem(
     kw: dict[str, Any] = {"duration": number_in_file(p, table["duration"], "prescribed.duration", variables)}
     if "cycles" in table:
         kw["cycles"] = _integer(p, table["cycles"], "prescribed.cycles")
-        if kw["cycles"] < 1:
-            raise file_error(p, f"prescribed.cycles must be an integer >= 1, got {kw['cycles']}")
-        _check_limits(p, {"cycles": kw["cycles"]}, "prescribed")
     for key in ("rtol", "atol"):
         if key in table:
             kw[key] = number_in_file(p, table[key], f"prescribed.{key}", variables)
-            if not 0 < kw[key] < 1:
-                raise file_error(p, f"prescribed.{key} must be in (0, 1), got {kw[key]:g}")
     if "periodic" in table:
         if not isinstance(table["periodic"], bool):
             raise file_error(p, f"prescribed.periodic must be true or false, got {table['periodic']!r}")
         kw["periodic"] = table["periodic"]
-        if not kw["periodic"] and kw.get("cycles", 1) != 1:
-            raise file_error(p, f"a free stroke (prescribed.periodic = false) is one horizon: prescribed.cycles must be 1, got {kw['cycles']}")
+    try:  # simulate_gait's own checks, at load
+        check_cycles(kw.get("cycles", 1), kw.get("periodic", True))
+        for key in ("rtol", "atol"):
+            if key in kw:
+                check_tolerance(key, kw[key])
+    except InputError as exc:
+        raise file_error(p, f"[prescribed]: {exc}") from None
     if ("samples" in table) == any(k in table for k in ("mean", "cos", "sin")):
         raise file_error(p, "[prescribed] needs either samples = [[...], ...] or Fourier coefficients mean, cos, sin")
 

@@ -407,11 +407,13 @@ def is_closed(gait: Gait) -> bool:
     gait
         The gait.
     """
-    return gait.periodic or (gait.end_shape is not None and bool(np.allclose(gait.end_shape, gait.start_shape, rtol=0.0, atol=1e-9)))
+    if gait.periodic:
+        return True
+    end = gait.sample([gait.duration])[0][0]  # where it ends, required or not (a prescribed stroke records no end shape)
+    return bool(np.allclose(end, gait.start_shape, rtol=0.0, atol=1e-8))
 
 
 @dataclass(frozen=True, eq=False)
-
 class ShapeSpace:
     """Fields over a 2-D shape space (or slice) on a uniform grid, in one body frame.
 

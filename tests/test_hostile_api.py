@@ -76,13 +76,14 @@ def test_a_garbage_iterate_is_a_failed_verification(gait, scale):
     assert not v.passed and math.isnan(v.pose_error_norm) and "integration failed" in v.integrator
 
 
-@pytest.mark.slow
-def test_huge_bounds_on_the_api_give_a_status_not_a_traceback():
-    sw = models.stretching()
-    g = plan(sw, (0.05, 0.0, 0.0), intervals=8, starts=1, refine=0, throw=False, solver_options={"max_iter": 30},
-             lower=(-1e9, -1e9, -1e9), upper=(1e9, 1e9, 1e9))
-    assert g.status in (Status.OPTIMAL, Status.NOT_CONVERGED, Status.VERIFICATION_FAILED)
-    assert g.succeeded == g.verification.passed or g.status is not Status.OPTIMAL
+def test_bounds_wider_than_the_models_are_refused_on_the_api_as_in_files():
+    # the model is valid within its bounds only, and verification checks them: a gait planned
+    # beyond them would fail it after every refinement
+    with pytest.raises(errors.InputError, match="lower of sigma = -1e\\+09 is outside the model's bounds"):
+        Planner(models.stretching(), lower=(-1e9, -1e9, -1e9), upper=(1e9, 1e9, 1e9))
+    sw = models.purcell()
+    with pytest.raises(errors.InputError, match="upper of alpha_1 = .* is outside the model's bounds"):
+        Planner(sw, upper=sw.upper + 0.3)
 
 
 @pytest.mark.parametrize("line", ["[gait.lower]\nsigma = -1e300\n", "[gait.upper]\nsigma = 1e300\n", "[gait.upper]\ngamma_plus = 10\n"])
@@ -111,6 +112,8 @@ def test_the_documented_size_limits_hold_for_the_api(option, value):
         (lambda sw: Planner(sw, objective="displacement", max_rate=2.0, direction=np.array([1 + 1j, 0, 0])), "direction must be 3 weights"),
         (lambda sw: Planner(sw, objective="displacement", max_rate=2.0, direction=["1", "0", "0"]), "direction must be 3 weights"),
         (lambda sw: Planner(sw, objective="displacement", max_rate=2.0, direction=[True, False, False]), "direction must be 3 weights"),
+        (lambda sw: Planner(sw, objective="displacement", max_rate=2.0, direction=[1.0, True, 0]), "direction must be 3 weights"),  # upcast by numpy
+        (lambda sw: Planner(sw, start=["0.1", "0"]), "start must be 2 numbers"),
         (lambda sw: Planner(sw, objective="displacement", direction=(1, 0, 0), max_energy=True), "max_energy must be a positive number"),
         (lambda sw: Planner(sw, objective="displacement", direction=(1, 0, 0), max_energy="2"), "max_energy must be a positive number"),
         (lambda sw: Planner(sw, duration="1"), "duration must be a positive number"),
@@ -121,6 +124,15 @@ def test_numbers_numpy_would_convert_silently_are_refused(build, message):
     # complex (the imaginary part dropped with a warning), strings and booleans (float() takes them)
     with pytest.raises(errors.InputError, match=message):
         build(models.purcell())
+
+
+def test_real_numbers_of_any_type_are_accepted():
+    from decimal import Decimal
+    from fractions import Fraction
+
+    pb = Planner(models.purcell(), objective="displacement", max_rate=2.0, direction=[Fraction(1), Decimal(0), np.float32(0)]).problem
+    np.testing.assert_array_equal(pb.direction, [1.0, 0.0, 0.0])
+    np.testing.assert_array_equal(validate_target(np.array([0.5, 0, 0], dtype=object)), [0.5, 0.0, 0.0])
 
 
 def test_a_target_the_objective_does_not_take_is_refused_before_the_nlp_is_built(monkeypatch):

@@ -143,6 +143,7 @@ def test_fourier_coefficients_that_are_not_real_arrays_are_refused(mean, cos, si
         ({"cycles": 10**6}, "cycles = 1000000 is above the limit"),
         ({"intervals": 10**7}, "intervals = 10000000 is above the limit"),
         ({"rtol": -1.0}, "rtol must be a positive"),
+        ({"rtol": 5.0}, "rtol must be in \\(0, 1\\)"),
         ({"atol": "x"}, "atol must be a positive number"),
         ({"verify_tolerance": 0.0}, "verify_tolerance must be a positive"),
     ],
@@ -156,6 +157,13 @@ def test_sizes_and_tolerances_are_checked_before_simulating(options, message):
 def test_ragged_samples_are_an_input_error():
     with pytest.raises(errors.InputError, match="an \\(m, 2\\) array of sampled shapes"):
         simulate_gait(models.purcell(), [[0.0, 0.0], [0.3], [0.0, 0.0]], 1.0)
+
+
+def test_many_samples_cannot_pass_the_interval_limit():
+    # one interval per piece between samples at least: 5000 pieces against the limit of 2000
+    t = np.linspace(0.0, 1.0, 5001)
+    with pytest.raises(errors.InputError, match="intervals \\(at least one per piece between samples\\) = 5000 is above the limit"):
+        simulate_gait(models.purcell(), np.c_[0.3 * np.sin(t), 0.2 * t], 1.0, periodic=False)
 
 
 def test_a_prescribed_gait_that_fails_its_verification_says_why_and_what_to_tighten():

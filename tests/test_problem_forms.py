@@ -306,11 +306,11 @@ PURCELL = 'model = "purcell"\n'
         # a hostile user's review (session 8): ragged lists, a misspelt objective without a target, tolerances
         (PURCELL + '[prescribed]\nduration = 1.0\nsamples = [[0, 0], [0.3], [0, 0]]\n', "\\(m, 2\\) array of sampled shapes"),
         (PURCELL + '[prescribed]\nduration = 1.0\nmean = [0, 0]\ncos = [[0.3, 0.0], [0.1]]\nsin = [[0, 0.3], [0, 0]]\n', "cos must be"),
-        (PURCELL + '[gait]\nobjective = "efficency"\n', "unknown objective 'efficency' in \\[gait\\]; accepted: 'energy'"),
+        (PURCELL + '[gait]\nobjective = "efficency"\n', "\\[gait\\]: unknown objective 'efficency'; accepted: energy, effort"),
         (PURCELL + '[gait]\nobjectve = "efficiency"\n', "unknown key 'objectve' in \\[gait\\]"),
-        (PURCELL + '[prescribed]\nduration = 1.0\nrtol = 2.0\nsamples = [[0, 0], [0.1, 0], [0, 0]]\n', "prescribed.rtol must be in \\(0, 1\\)"),
-        (PURCELL + '[prescribed]\nduration = 1.0\ncycles = 0\nsamples = [[0, 0], [0.1, 0], [0, 0]]\n', "prescribed.cycles must be an integer >= 1"),
-        (PURCELL + '[prescribed]\nduration = 1.0\ncycles = 2\nperiodic = false\nsamples = [[0, 0], [0.1, 0], [0.2, 0]]\n', "prescribed.cycles must be 1"),
+        (PURCELL + '[prescribed]\nduration = 1.0\nrtol = 2.0\nsamples = [[0, 0], [0.1, 0], [0, 0]]\n', "\\[prescribed\\]: rtol must be in \\(0, 1\\)"),
+        (PURCELL + '[prescribed]\nduration = 1.0\ncycles = 0\nsamples = [[0, 0], [0.1, 0], [0, 0]]\n', "\\[prescribed\\]: cycles must be an integer >= 1"),
+        (PURCELL + '[prescribed]\nduration = 1.0\ncycles = 2\nperiodic = false\nsamples = [[0, 0], [0.1, 0], [0.2, 0]]\n', "\\[prescribed\\]: a free stroke \\(periodic=False\\) is one horizon: cycles must be 1"),
     ],
 )
 def test_problem_files_refuse_wrong_combinations_naming_the_file(tmp_path, text, words):

@@ -218,7 +218,8 @@ def test_an_open_stroke_has_no_ccf_estimate_but_is_drawn(tmp_path, capsys):
     sw = models.purcell()
     open_stroke = gaitopt.simulate_gait(sw, [[0.0, 0.0], [0.3, 0.1], [0.4, 0.4]], 1.0, periodic=False)
     closed = gaitopt.simulate_gait(sw, gaitopt.Fourier([0.0, 0.0], [[0.3, 0.0]], [[0.0, 0.3]]), 1.0)
-    assert not ss.is_closed(open_stroke) and ss.is_closed(closed)
+    returning = gaitopt.simulate_gait(sw, [[0.0, 0.0], [0.3, 0.1], [0.1, 0.3], [0.0, 0.0]], 1.0, periodic=False)
+    assert not ss.is_closed(open_stroke) and ss.is_closed(closed) and ss.is_closed(returning)  # where it ends counts
     space = gaitopt.shape_space(sw, grid=11)
     with pytest.raises(InputError, match="the CCF estimate is for closed loops"):
         space.estimate(open_stroke)
