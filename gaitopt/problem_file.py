@@ -77,7 +77,7 @@ from .limits import MAX_FILE_BYTES, MAX_LINKS, check_limit, check_model_scales, 
 from ._arithmetic import CONSTANTS, parse_number
 from ._simulate import DEFAULT_ATOL, DEFAULT_RTOL
 from .planner import Planner
-from .problem import TARGET_FREE_OBJECTIVES, check_objective
+from .problem import TARGET_FREE_OBJECTIVES, check_objective, make_problem
 
 EXPECT = ("success", "uncontrollable")
 
@@ -517,14 +517,12 @@ def parse_problem(data: Mapping[str, Any], p: str) -> ProblemFile:
     if checked:
         opts["solver_options"] = checked
 
-    if expect == "success":
-        # surface bad planning options now, with the file named, before anything is built
-        from .problem import make_problem
-
-        try:
-            make_problem(sw, **{k: v for k, v in opts.items() if k in GAIT_KEYS})
-        except InputError as exc:
-            raise file_error(p, f"[gait]: {exc}") from None
+    # surface bad planning options now, with the file named, before anything is built (in a file
+    # meant to fail as uncontrollable too: a form error is the file's, not the model's)
+    try:
+        make_problem(sw, **{k: v for k, v in opts.items() if k in GAIT_KEYS})
+    except InputError as exc:
+        raise file_error(p, f"[gait]: {exc}") from None
     return ProblemFile(
         path=p,
         model=model,

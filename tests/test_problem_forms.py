@@ -292,6 +292,7 @@ PURCELL = 'model = "purcell"\n'
     [
         (PURCELL + '[target]\nx = 0.1\n[gait]\nobjective = "displacement"\nmax_rate = 2.0\n', "takes no \\[target\\]"),
         (PURCELL + '[target]\n[gait]\nobjective = "displacement"\nmax_rate = 2.0\n', "takes no \\[target\\]"),  # an empty one too
+        ('model = "scallop"\nexpect = "uncontrollable"\n[gait]\nobjective = "efficiency"\nperiodic = false\n', "periodic gaits only"),  # at load too
         (PURCELL + '[gait]\nobjective = "efficiency"\nperiodic = false\n', "periodic gaits only"),
         (PURCELL + '[gait]\nobjective = "displacement"\nmax_rate = 1.0\ndirection = { x = 0 }\n', "all zero"),
         (PURCELL + '[gait]\nobjective = "displacement"\nmax_rate = 1.0\ndirection = { z = 1 }\n', "unknown key 'z' in gait.direction"),
