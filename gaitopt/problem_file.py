@@ -460,11 +460,7 @@ def parse_problem(data: Mapping[str, Any], p: str) -> ProblemFile:
             raise file_error(p, f"gait.start must be 'reference', 'free' or a table of shape values, got {st!r}")
     for key, default in (("lower", sw.lower), ("upper", sw.upper)):
         if key in gait_t:
-            opts[key] = tuple(_per_shape(p, gait_t[key], f"gait.{key}", sw, variables, default))
-            for name, v, lo, hi in zip(sw.shape_names, opts[key], sw.lower, sw.upper):
-                if not lo <= v <= hi:  # planning bounds narrow the model's; its parameters widen them
-                    raise file_error(p, f"gait.{key}.{name} = {v:g} is outside the model's bounds [{lo:g}, {hi:g}] "
-                                   "(planning bounds narrow the model's; widen them with the model's parameters)")
+            opts[key] = tuple(_per_shape(p, gait_t[key], f"gait.{key}", sw, variables, default))  # within the model's: make_problem below
     if "max_rate" in gait_t:
         mr = gait_t["max_rate"]
         if isinstance(mr, dict):
