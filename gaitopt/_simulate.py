@@ -16,7 +16,7 @@ import casadi as ca
 import numpy as np
 
 from . import se2
-from .body import Swimmer
+from .body import Swimmer, check_positive
 from .errors import InputError
 
 INTEGRATOR = "cvodes"
@@ -26,6 +26,22 @@ INTEGRATOR_OPTIONS = {"linear_multistep_method": "adams", "nonlinear_solver_iter
 INTEGRATOR_LABEL = "cvodes (CasADi, Adams)"
 DEFAULT_RTOL = 1e-10
 DEFAULT_ATOL = 1e-12
+
+
+def check_tolerance(name: str, value: Any) -> float:
+    """An integrator tolerance (``rtol``, ``atol``) as a float in (0, 1), or :class:`InputError`.
+
+    Parameters
+    ----------
+    name
+        How the value is named in the error message.
+    value
+        The value to check.
+    """
+    v = check_positive(name, value)
+    if v >= 1:
+        raise InputError(f"{name} must be in (0, 1), got {value!r}")
+    return v
 
 
 def integrator(name: str, dae: dict[str, Any], t0: float, tf: Any, rtol: float, atol: float) -> ca.Function:

@@ -28,7 +28,7 @@ import numpy as np
 
 from . import se2
 from ._collocation import basis
-from ._simulate import DEFAULT_ATOL, DEFAULT_RTOL
+from ._simulate import DEFAULT_ATOL, DEFAULT_RTOL, check_tolerance
 from .body import Swimmer, check_integer, check_positive, real_array
 from .errors import InputError, ShapeBoundsError
 from .limits import check_limit
@@ -157,22 +157,6 @@ def _shape_function(sw: Swimmer, source: Any, duration: float, periodic: bool) -
         fourier = _fourier_from_samples(samples)
         return (lambda t: fourier.shapes(t, duration)), 0
     return _hermite(samples, duration), samples.shape[0] - 1
-
-
-def check_tolerance(name: str, value: Any) -> float:
-    """An integrator tolerance (``rtol``, ``atol``) as a float in (0, 1), or :class:`InputError`.
-
-    Parameters
-    ----------
-    name
-        How the value is named in the error message.
-    value
-        The value to check.
-    """
-    v = check_positive(name, value)
-    if v >= 1:
-        raise InputError(f"{name} must be in (0, 1), got {value!r}")
-    return v
 
 
 def check_cycles(cycles: Any, periodic: Any) -> int:

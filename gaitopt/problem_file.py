@@ -535,7 +535,8 @@ def _prescribed_problem(
     p: str, data: Mapping[str, Any], model: str, params: dict[str, Any], sw: Swimmer, variables: Mapping[str, float], description: str, expect: str
 ) -> ProblemFile:
     """A problem file's ``[prescribed]`` gait: the keywords of :func:`gaitopt.simulate_gait`, checked."""
-    from .prescribed import Fourier, check_cycles, check_tolerance, validate_shapes
+    from ._simulate import check_tolerance
+    from .prescribed import Fourier, check_cycles, validate_shapes
 
     for key in ("target", "gait", "solver"):
         if key in data:

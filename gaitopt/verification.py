@@ -14,19 +14,18 @@ from __future__ import annotations
 
 import contextlib
 import io
-from typing import Any
 
 import casadi as ca
 import numpy as np
 
 from . import _interrupt as interrupt
-from .body import Swimmer
+from .body import Swimmer, check_positive
 from ._collocation import basis
 from .errors import InputError
 from .flow import Flow, FlowComparison, parse_flow, stokes_verification
 from .gait import Gait, Verification
 from .options import DEFAULT_ENERGY_TOLERANCE, DEFAULT_TOLERANCE
-from ._simulate import DEFAULT_ATOL, DEFAULT_RTOL, INTEGRATOR_LABEL, integrator, rhs
+from ._simulate import DEFAULT_ATOL, DEFAULT_RTOL, INTEGRATOR_LABEL, check_tolerance, integrator, rhs
 
 
 _BOUND_SAMPLES = 33  # points per interval, its ends included, at which the shapes are checked against the bounds
@@ -51,12 +50,6 @@ def _interval_integrator(sw: Swimmer, degree: int, scheme: str, rtol: float, ato
         return integrator("verify", dae, 0.0, list(at) if len(at) > 1 else at[0], rtol, atol)
 
     return sw.cached(("verify", degree, scheme, rtol, atol, at), build)
-
-
-def _positive(name: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)) or not 0 < value < np.inf:
-        raise InputError(f"{name} must be a positive finite number, got {value!r}")
-    return float(value)
 
 
 def verify(
@@ -95,13 +88,13 @@ def verify(
     Raises
     ------
     InputError
-        ``gait`` is not a Gait, a tolerance is not a positive finite number, or ``radius``
+        ``gait`` is not a Gait, ``rtol`` or ``atol`` is not in (0, 1), a tolerance is not a positive finite number, or ``radius``
         is missing for (or given without) ``flow="stokes"``.
     """
     if not isinstance(gait, Gait):
         raise InputError(f"verify needs a Gait, got {type(gait).__name__}")
-    rtol, atol = _positive("rtol", rtol), _positive("atol", atol)
-    tolerance, energy_tolerance = _positive("tolerance", tolerance), _positive("energy_tolerance", energy_tolerance)
+    rtol, atol = check_tolerance("rtol", rtol), check_tolerance("atol", atol)
+    tolerance, energy_tolerance = check_positive("tolerance", tolerance), check_positive("energy_tolerance", energy_tolerance)
     kind = parse_flow(flow)
     if kind is Flow.STOKES:
         if radius is None:

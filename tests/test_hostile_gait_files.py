@@ -202,10 +202,17 @@ def main_out(argv, capsys, code):
 
 @pytest.mark.parametrize(
     "kwargs, named",
-    [({"rtol": -1}, "rtol"), ({"atol": 0}, "atol"), ({"tolerance": math.nan}, "tolerance"), ({"energy_tolerance": "x"}, "energy_tolerance")],
+    [
+        ({"rtol": -1}, "rtol must be a positive finite number"),
+        ({"rtol": 5.0}, "rtol must be in \\(0, 1\\)"),  # as simulate_gait's, before CVODES sees it
+        ({"atol": 0}, "atol must be a positive finite number"),
+        ({"atol": True}, "atol must be a positive number, got True"),
+        ({"tolerance": math.nan}, "tolerance must be a positive finite number"),
+        ({"energy_tolerance": "x"}, "energy_tolerance must be a positive number, got 'x'"),
+    ],
 )
 def test_verify_checks_its_arguments(saved, kwargs, named):
-    with pytest.raises(errors.InputError, match=f"{named} must be a positive finite number"):
+    with pytest.raises(errors.InputError, match=named):
         verify(Gait.from_dict(saved), **kwargs)
     with pytest.raises(errors.InputError, match="verify needs a Gait, got dict"):
         verify(saved)
