@@ -19,7 +19,7 @@ target's size while staying inside the bounds.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from itertools import combinations
 
 import numpy as np
@@ -30,47 +30,58 @@ from .problem import PlanningProblem
 
 _STEPS = 96  # Lie-group midpoint steps of the cheap simulation (a guess needs ~1e-3 accuracy)
 _MAX_RADIUS = 0.45  # in units of the room to the nearest bound; 0.5 touches it
+MAX_STROKES = 4  # the most strokes per cycle of a repeated candidate loop (ranked_loops)
 ELLIPSE_LABEL = "ellipse(least-squares areas)"  # the one candidate made for the target's direction
 
 
 @dataclass(frozen=True)
 class Loop:
-    """A closed shape loop ``s(phi) = s0 + r * sum_k (a_k (cos k phi - 1) + b_k sin k phi)``."""
+    """A closed shape loop ``s(phi) = s0 + r * sum_k (a_k (cos k m phi - 1) + b_k sin k m phi)``, run ``m`` times.
+
+    ``m = folds`` repeats the stroke ``m`` times per cycle (a cycle of ``m`` strokes moves by
+    about ``m`` times one stroke's displacement).
+    """
 
     label: str
     a: np.ndarray  # (2, n): harmonics 1 and 2, cosine part
     b: np.ndarray  # (2, n): sine part
     radius: float = 1.0
+    folds: int = 1
 
     def shape(self, s0: np.ndarray, phi: np.ndarray) -> np.ndarray:
-        phi = np.asarray(phi, float)[:, None]
+        phi = self.folds * np.asarray(phi, float)[:, None]
         out = np.repeat(s0[None, :], phi.shape[0], axis=0).astype(float)
         for k in (1, 2):
             out += self.radius * (self.a[k - 1] * (np.cos(k * phi) - 1) + self.b[k - 1] * np.sin(k * phi))
         return out
 
     def rate(self, phi: np.ndarray) -> np.ndarray:
-        phi = np.asarray(phi, float)[:, None]
+        m = self.folds
+        phi = m * np.asarray(phi, float)[:, None]
         out = 0.0
         for k in (1, 2):
-            out = out + self.radius * k * (-self.a[k - 1] * np.sin(k * phi) + self.b[k - 1] * np.cos(k * phi))
+            out = out + self.radius * k * m * (-self.a[k - 1] * np.sin(k * phi) + self.b[k - 1] * np.cos(k * phi))
         return out
 
     def scaled(self, radius: float) -> "Loop":
-        return Loop(self.label, self.a, self.b, float(radius))
+        return replace(self, radius=float(radius))
+
+    def repeated(self, folds: int, radius: float) -> "Loop":
+        """This stroke run ``folds`` times per cycle, at ``radius``."""
+        return replace(self, label=f"{self.label}, {folds} strokes", radius=float(radius), folds=int(folds))
 
     def mirrored(self, sym: "Symmetry") -> "Loop":
         """The image under ``sym`` of this loop through a start ``s0`` that ``sym`` fixes (``s - s0`` maps by ``P``)."""
-        return Loop(f"{self.label} {sym.label}", self.a @ sym.P.T, self.b @ sym.P.T, self.radius)
+        return replace(self, label=f"{self.label} {sym.label}", a=self.a @ sym.P.T, b=self.b @ sym.P.T)
 
     def reversed(self) -> "Loop":
         """``s(-phi)``: the same loop run backwards, through ``s0`` at ``phi = 0``; it moves by exactly ``g^-1``
         (the steps of :func:`displacement` are the inverse ones, in reverse order)."""
-        return Loop(f"{self.label}, reversed", self.a, -self.b, self.radius)
+        return replace(self, label=f"{self.label}, reversed", b=-self.b)
 
     def vector(self) -> np.ndarray:
-        """The scaled coefficients in one vector: equal vectors are the same loop."""
-        return np.concatenate([self.a.ravel(), self.b.ravel()]) * self.radius
+        """The scaled coefficients and the strokes per cycle in one vector: equal vectors are the same loop."""
+        return np.concatenate([self.a.ravel() * self.radius, self.b.ravel() * self.radius, [self.folds]])
 
 
 def _room(pb: PlanningProblem, s0: np.ndarray) -> np.ndarray:
@@ -150,8 +161,17 @@ def _normalised(pb: PlanningProblem, v: np.ndarray) -> np.ndarray:
     return np.asarray(v, float) * pb.swimmer.pose_scale
 
 
-def ranked_loops(pb: PlanningProblem, s0: np.ndarray, g_c: np.ndarray, count: int) -> list[Loop]:
-    """The ``count`` best candidate loops for cycle displacement ``g_c``, scaled to it."""
+def ranked_loops(pb: PlanningProblem, s0: np.ndarray, g_c: np.ndarray, count: int, strokes: bool = False) -> list[Loop]:
+    """The ``count`` best candidate loops for cycle displacement ``g_c``, scaled to it.
+
+    With ``strokes``, when ``g_c`` is farther (in the normalised pose norm) than any loop
+    of the largest radius moves in one traversal, each loop is followed by itself run ``m``
+    times per cycle, ``m >= 2`` the fewest strokes (at most :data:`MAX_STROKES`) of its
+    largest size that would move that far, each scaled to ``1/m`` of the way. A single
+    stroke then has to discover the repetition by itself, which IPOPT rarely does: the stretching swimmer's energy to (0.8, 0, 0) from
+    single strokes converged to a gait that failed verification (N = 40, energy 53.3) and
+    stopped at 300 iterations on N = 263; from two strokes, it verified at 39.12 (N = 205).
+    """
     target = _normalised(pb, se2.log(g_c))
     size = np.linalg.norm(target)
     direction = target / size if size > 0 else np.array([1.0, 0.0, 0.0])
@@ -164,13 +184,23 @@ def ranked_loops(pb: PlanningProblem, s0: np.ndarray, g_c: np.ndarray, count: in
             continue
         scored.append((float(d1 @ direction / n1), loop, n1))
     scored.sort(key=lambda t: -t[0])
+    reach = {}  # the displacement of one stroke of the largest radius, normalised (its size)
+    if strokes and size > 0:
+        reach = {id(loop): np.linalg.norm(_normalised(pb, se2.log(displacement(pb, s0, loop.scaled(_MAX_RADIUS))))) for _, loop, _ in scored}
+    far = bool(reach) and size > max(reach.values())  # no single stroke moves that far, in any direction
     out = []
     for _score, loop, n1 in scored[: max(count, 1)]:
         d2 = _normalised(pb, se2.log(displacement(pb, s0, loop.scaled(r0 / 2))))
         n2 = max(np.linalg.norm(d2), 1e-300)
         order = float(np.clip(np.log2(n1 / n2), 1.5, 3.5))
-        radius = r0 * (size / n1) ** (1 / order) if size > 0 else r0
-        out.append(loop.scaled(float(min(radius, _MAX_RADIUS))))
+
+        def radius_for(distance: float) -> float:
+            return float(min(r0 * (distance / n1) ** (1 / order), _MAX_RADIUS)) if distance > 0 else r0
+
+        out.append(loop.scaled(radius_for(size)))
+        if far:
+            m = int(min(np.ceil(size / max(reach[id(loop)], 1e-300)), MAX_STROKES))
+            out.append(loop.repeated(m, radius_for(size / m)))
     return out[:count]
 
 
@@ -232,9 +262,9 @@ def objective_loops(pb: PlanningProblem, s0: np.ndarray, count: int) -> list[Loo
                 peak = np.max(np.abs(loop.rate(phi))[:, bounded] * (2 * np.pi / pb.nominal_duration) / pb.max_rate[bounded])
                 if peak > 1:
                     shrunk = loop.scaled(radius * 0.9 / peak)
-                    versions = [Loop(f"{loop.label}, within the rate bound", shrunk.a, shrunk.b, shrunk.radius)]
+                    versions = [replace(shrunk, label=f"{loop.label}, within the rate bound")]
                     if pb.objective == "displacement":
-                        versions.append(Loop(f"{loop.label}, full size", loop.a, loop.b, loop.radius))
+                        versions.append(replace(loop, label=f"{loop.label}, full size"))
             d = score(versions[0])
             reversal = 0
             if pb.objective == "efficiency" and d <= 0:  # run it backwards instead (see above)
@@ -398,7 +428,7 @@ def symmetric_closure(pb: PlanningProblem, loops: list[Loop]) -> list[Loop]:
         images = [Loop(f"{loop.label} reversed", loop.a, -loop.b, loop.radius)]
         for sym in syms:  # s0 is fixed, so s - s0 maps by P alone
             m = loop.mirrored(sym)
-            images += [m, Loop(f"{m.label} reversed", m.a, -m.b, m.radius)]
+            images += [m, replace(m, label=f"{m.label} reversed", b=-m.b)]
         for im in images:
             v = im.vector()
             if not any(np.allclose(v, w, rtol=0, atol=1e-9) for w in vectors):

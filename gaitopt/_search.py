@@ -165,7 +165,7 @@ def screen(coarse: "_Stage", g_c: np.ndarray, target: np.ndarray) -> tuple[list[
     pb, tr = coarse.problem, coarse.transcription
     p = tr.parameters(g_c)
     s0 = pb.nominal_start
-    loops = guesses.symmetric_closure(pb, guesses.ranked_loops(pb, s0, g_c, ALL_LOOPS))
+    loops = guesses.symmetric_closure(pb, guesses.ranked_loops(pb, s0, g_c, ALL_LOOPS, strokes=True))
     found = []
     for loop, a in zip(loops, coarse.run_all([(loop.label, coarse.guess_from_loop(loop, s0)) for loop in loops], p)):
         if a.converged:

@@ -47,3 +47,39 @@ def test_loops_are_ranked_by_how_well_they_point_at_the_target_and_stay_in_bound
     for loop in loops:
         shapes = loop.shape(s0, phi)
         assert np.all(shapes >= pb.lower - 1e-12) and np.all(shapes <= pb.upper + 1e-12)
+
+
+def test_a_repeated_loop_is_the_same_stroke_run_m_times_and_moves_by_its_mth_power():
+    """m strokes per cycle: s(phi + 2 pi / m) = s(phi), rate m times the stroke's, displacement g^m (group power)."""
+    sw = models.stretching()
+    pb = make_problem(sw)
+    s0 = pb.nominal_start
+    a, b = np.zeros((2, 3)), np.zeros((2, 3))
+    a[0, 1], b[0, 2] = 0.2, 0.2
+    stroke = guesses.Loop("circle", a, b, 1.0)
+    twice = stroke.repeated(2, 1.0)
+    phi = np.linspace(0.0, np.pi, 50)
+    np.testing.assert_allclose(twice.shape(s0, phi), stroke.shape(s0, 2 * phi), atol=1e-15)
+    np.testing.assert_allclose(twice.shape(s0, phi + np.pi), twice.shape(s0, phi), atol=1e-14)
+    np.testing.assert_allclose(twice.rate(phi), 2 * stroke.rate(2 * phi), atol=1e-14)
+    g1 = guesses.displacement(pb, s0, stroke)
+    np.testing.assert_allclose(guesses.displacement(pb, s0, twice), se2.compose(g1, g1), atol=2e-4)  # 48 steps per stroke against 96
+    assert twice.reversed().folds == twice.mirrored(guesses.symmetries(pb)[0]).folds == 2
+    assert not np.allclose(twice.vector(), stroke.vector())  # not taken for a repeat of the single stroke
+
+
+def test_only_a_target_beyond_one_stroke_gets_repeated_strokes():
+    sw = models.stretching()
+    pb = make_problem(sw)
+    s0 = pb.nominal_start
+    near = guesses.ranked_loops(pb, s0, np.array([0.05, 0.0, 0.0]), guesses_all := 1000, strokes=True)
+    assert all(loop.folds == 1 for loop in near)
+    far = guesses.ranked_loops(pb, s0, np.array([0.8, 0.0, 0.0]), guesses_all, strokes=True)
+    repeated = [loop for loop in far if loop.folds > 1]
+    assert repeated and all(2 <= loop.folds <= guesses.MAX_STROKES for loop in repeated)
+    assert all(loop.folds == 1 for loop in guesses.ranked_loops(pb, s0, np.array([0.8, 0.0, 0.0]), guesses_all))  # without strokes=True
+    phi = np.linspace(0, 2 * np.pi, 400)
+    for loop in repeated:  # each stroke smaller than the largest single loop, inside the bounds
+        assert loop.radius <= 0.45 + 1e-12
+        shapes = loop.shape(s0, phi)
+        assert np.all(shapes >= pb.lower - 1e-12) and np.all(shapes <= pb.upper + 1e-12)

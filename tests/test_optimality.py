@@ -142,3 +142,22 @@ def test_symmetry_pass_makes_mirror_cells_agree(tmp_path):
     assert counts["orbits"] == 1 and counts["disagreeing"] == 1 and counts["disagreeing_after"] == 0
     assert [r["id"] for r in after] == [r["id"] for r in rows]
     assert after[1]["energy"] == pytest.approx(good, rel=1e-5) and after[1]["symmetry_pass"]
+
+
+@pytest.mark.slow
+def test_a_target_beyond_one_stroke_is_reached_by_repeated_strokes():
+    """Stretching to (0.8, 0, 0): farther than any single loop of the screen moves. The gait
+    seeded by hand with a loop run twice per cycle (its energy an upper bound of the optimum)
+    is matched by the default planner, whose screen now tries repeated strokes; from single
+    strokes it converged to a gait that failed verification and then stopped at 300 iterations."""
+    sw = gaitopt.models.stretching()
+    s0, r = np.asarray(sw.reference_shape), 0.225
+    cos, sin = np.zeros((2, 3)), np.zeros((2, 3))
+    cos[1, 1], sin[1, 2] = -r, r  # the (gamma_plus, gamma_minus) circle twice per cycle, through s0
+    mean = s0 + np.array([0.0, r, 0.0])
+    twice = gaitopt.simulate_gait(sw, gaitopt.Fourier(mean, cos, sin), 1.0)
+    seeded = gaitopt.plan(sw, (0.8, 0.0, 0.0), initial_guess=twice)
+    g = gaitopt.plan(sw, (0.8, 0.0, 0.0))
+    assert g.succeeded and g.verification.passed
+    assert any("strokes" in run.label for run in g.solver.runs)
+    assert g.energy <= 1.02 * seeded.energy

@@ -120,11 +120,17 @@ def test_scallop_is_refused_before_building():
         Planner(models.scallop())
 
 
-def test_unreachable_target_fails_with_planning_error():
-    sw = models.stretching()
-    tight = dict(lower=(math.pi / 4 - 0.02, 0.98, 0.98), upper=(math.pi / 4 + 0.02, 1.02, 1.02))
-    g = plan(sw, (0.5, 0.0, 0.0), starts=1, refine=0, solver_options={"max_iter": 60}, throw=False, **tight)
+_TIGHT = dict(lower=(math.pi / 4 - 0.02, 0.98, 0.98), upper=(math.pi / 4 + 0.02, 1.02, 1.02))
+
+
+@pytest.mark.slow  # the screen solves every loop, once and repeated (the target is beyond one stroke), to its limit
+def test_unreachable_target_is_not_converged_after_the_screen():
+    g = plan(models.stretching(), (0.5, 0.0, 0.0), starts=1, refine=0, solver_options={"max_iter": 60}, throw=False, **_TIGHT)
     assert g.status is Status.NOT_CONVERGED and not g.succeeded  # the screen found nothing either
+
+
+def test_unreachable_target_fails_with_planning_error():
+    sw, tight = models.stretching(), _TIGHT
     with pytest.raises(errors.PlanningError, match="did not converge") as info:  # one start, for the time
         plan(sw, (0.5, 0.0, 0.0), starts=1, refine=0, search="none", solver_options={"max_iter": 60}, **tight)
     assert "constraint violation" in str(info.value) and "Hint" in str(info.value)
