@@ -14,7 +14,9 @@ depth-3 bracket. Candidate loops are therefore:
 
 Each candidate is ranked by how well its bracket prediction, checked by a cheap Lie-group
 simulation, points at the target, then scaled so that its displacement matches the
-target's size while staying inside the bounds.
+target's size while staying inside the bounds. For a target beyond the reach of one
+stroke, the global search also tries each loop run several times per cycle
+(:func:`ranked_loops`).
 """
 
 from __future__ import annotations
