@@ -276,7 +276,7 @@ class Swimmer:
                     raise ShapeBoundsError(
                         f"{name}: {nm} = {arr[i]:g} is outside the bounds "
                         f"[{self.lower[i]:g}, {self.upper[i]:g}] of model {self.name!r} "
-                        "(pass check_bounds=False to evaluate anyway)"
+                        "(the model is valid inside them only; the API's check_bounds=False evaluates anyway)"
                     )
         return arr
 

@@ -11,7 +11,7 @@ from typing import Any, Sequence, TextIO
 
 import numpy as np
 
-from . import _interrupt as interrupt, lie, models, paper
+from . import __version__, _interrupt as interrupt, lie, models, paper
 from .body import check_integer
 from .controllability import controllability
 from .errors import GaitoptError, InputError, PlanningError, UncontrollableError
@@ -158,9 +158,10 @@ def _cmd_brackets(args: argparse.Namespace) -> int:
     sw = _model_from_args(args)
     s = _shape_from_args(sw, args.at)
     shape = sw.reference_shape if s is None else s
+    table = lie.brackets(sw, shape, depth=args.depth)  # a bad --depth fails before anything is printed
     print(f"brackets of {sw.name} at ({', '.join(f'{n}={v:.6g}' for n, v in zip(sw.shape_names, shape))}),"
           f" C_par={sw.c_par:g}, C_perp={sw.c_perp:g}; group part (vx, vy, omega), body frame, g = e")
-    for word, value in lie.brackets(sw, shape, depth=args.depth).items():
+    for word, value in table.items():
         label = lie.word_label(sw, lie.normalize_word(sw, word))
         print(f"  {label:<44s} ({', '.join(f'{c:+.7f}' for c in value)})")
     th = paper.THEOREMS.get(sw.name)
@@ -231,7 +232,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
             written.append(args.animate)
     print(gait.summary())
     if problem.prescribed is None:
-        print(_start_line(gait, free=problem.planner_options.get("start") == "free"))
+        print(_start_line(gait, problem.planner_options.get("start")))
     for path in written:
         print(f"  wrote {path}")
     if gait.status is Status.PRESCRIBED:
@@ -245,15 +246,22 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     return 0
 
 
-def _start_line(gait: Gait, free: bool) -> str:
-    """The summary line naming the start shape ``s0 = s(0) = s(T)`` the gait uses (``free``: chosen by the optimiser)."""
-    sw, s0 = gait.swimmer, gait.start_shape
-    values = ", ".join(f"{n}={v:.6g}" for n, v in zip(sw.shape_names, s0))
-    if free:
-        return f"  start shape   free (optimised: {values})"
-    if np.allclose(s0, sw.reference_shape, rtol=0.0, atol=1e-9):
-        return f'  start shape   reference shape s* ({values}); [gait] start = "free" lets the optimiser choose it'
-    return f"  start shape   given ({values})"
+def _start_line(gait: Gait, start: Any) -> str:
+    """The summary line naming the start shape ``s0 = s(0) = s(T)``: the one asked for (``start``,
+    the problem's; None: the reference shape s*), or for ``"free"`` the one the optimiser chose.
+
+    A fixed start is printed as asked, not read off the gait: a failed plan's iterate need not keep it.
+    """
+    sw = gait.swimmer
+
+    def named(shape: Any) -> str:
+        return ", ".join(f"{n}={v:.6g}" for n, v in zip(sw.shape_names, np.asarray(shape, float)))
+
+    if isinstance(start, str) and start == "free":
+        return f"  start shape   free (optimised: {named(gait.start_shape)})"
+    if start is None or np.allclose(np.asarray(start, float), sw.reference_shape, rtol=0.0, atol=1e-9):
+        return f'  start shape   reference shape s* ({named(sw.reference_shape)}); [gait] start = "free" lets the optimiser choose it'
+    return f"  start shape   given ({named(start)})"
 
 
 class _StartProgress:
@@ -300,9 +308,12 @@ def _cmd_verify(args: argparse.Namespace) -> int:
     from .verification import verify
 
     radius = None if args.radius is None else parse_number(args.radius, name="--radius")
+    if (args.flow == "stokes") != (radius is not None):  # verify() would name its keywords, not these flags
+        raise InputError("--flow stokes needs --radius R (the filament radius, in model length units)" if radius is None
+                         else "--radius applies only to --flow stokes")
     gait = Gait.load(args.gait)
     v = verify(gait, tolerance=args.tolerance, flow=args.flow, radius=radius)
-    print(f"gait of {gait.swimmer.name} to target ({', '.join(f'{c:.6g}' for c in gait.target)}), {gait.cycles} cycle(s)")
+    print(f"{gait.title()}, {gait.cycles} cycle(s)")
     if isinstance(v, FlowComparison):
         print(v.summary())
         return 0
@@ -310,6 +321,8 @@ def _cmd_verify(args: argparse.Namespace) -> int:
     print(f"  {'loop closure    ' if gait.periodic else 'end-shape error '} {v.loop_closure:.3e}")
     print(f"  energy           {v.energy:.8g} (stored {gait.energy:.8g}, relative difference {v.energy_error:.1e})")
     print(f"  collocation      {v.collocation_error:.3e} (integrated vs. collocation cycle displacement)")
+    if v.bound_violation > v.tolerance:
+        print(f"  bounds           the shapes leave the model's bounds by up to {v.bound_violation:.3e}")
     print(f"  integrator       {v.integrator}")
     print(f"  {'PASSED' if v.passed else 'FAILED'} at tolerance {v.tolerance:g} (energy: relative {v.energy_tolerance:g})")
     return 0 if v.passed else 1
@@ -397,6 +410,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Optimal, verified gaits for slender microswimmers.",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
+    parser.add_argument("--version", action="version", version=f"gaitopt {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     raw = argparse.RawDescriptionHelpFormatter

@@ -7,6 +7,8 @@ failed computation), so both ``except GaitoptError`` and ``except ValueError`` w
 
 from __future__ import annotations
 
+from typing import Any
+
 
 class GaitoptError(Exception):
     """Base class of every gaitopt exception."""
@@ -36,7 +38,15 @@ class UncontrollableError(GaitoptError, RuntimeError):
 
 
 class PlanningError(GaitoptError, RuntimeError):
-    """IPOPT did not find a gait, or the gait failed its verification."""
+    """IPOPT did not find a gait, or the gait failed its verification.
+
+    ``gait`` is the failed :class:`~gaitopt.Gait` (its status and ``failure()`` say why),
+    or None where planning stopped before there was one; ``throw=False`` returns it instead.
+    """
+
+    def __init__(self, message: str, gait: Any = None) -> None:
+        super().__init__(message)
+        self.gait = gait
 
 
 class ProblemFileError(InputError):

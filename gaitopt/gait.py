@@ -43,7 +43,7 @@ class Status(str, Enum):
     OPTIMAL = ("optimal", "IPOPT converged and the gait passed its independent verification", "")
     NOT_CONVERGED = (
         "not_converged",
-        "IPOPT did not converge from any start; the least infeasible iterate is returned",
+        "IPOPT did not converge from any start (the gait is the least infeasible iterate)",
         "the target may be out of reach; try more cycles, a longer duration, wider bounds or rate bounds, or more intervals",
     )
     VERIFICATION_FAILED = (
@@ -450,14 +450,19 @@ class Gait:
                 )
             return f"the prescribed gait failed its verification{numbers}. Hint: {'; '.join(hints)}."
         details = ""
+        remedy = st.remedy
         if st is Status.VERIFICATION_FAILED and v is not None:
             details = numbers
         elif st is Status.NOT_CONVERGED and r is not None:
             details = (
-                f" ({r.starts} starts; best: {r.ipopt_status}, constraint violation {r.constraint_violation:.2e} "
-                f"after {r.iterations} iterations)"
+                f" ({r.starts} start{'s' if r.starts != 1 else ''}; best: {r.ipopt_status}, constraint violation "
+                f"{r.constraint_violation:.2e} after {r.iterations} iterations)"
             )
-        return f"{st.message}{details}. Hint: {st.remedy}."
+            if r.ipopt_status == "Maximum_Iterations_Exceeded":
+                remedy = f"IPOPT stopped at its iteration limit: raise max_iter (solver_options={{'max_iter': ...}}; max_iter in [solver] of a problem file); or {remedy}"
+            if abs(float(self.target[2])) > 2 * np.pi:
+                remedy += f"; theta is in radians ({float(self.target[2]):g} rad is {abs(float(self.target[2])) / (2 * np.pi):.3g} turns)"
+        return f"{st.message}{details}. Hint: {remedy}."
 
     def sample(self, t: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Shapes, controls ``u = ds/dt`` and poses at times ``t`` (leading axis over t).
@@ -597,12 +602,19 @@ class Gait:
 
     __hash__ = None  # type: ignore[assignment]
 
+    def title(self) -> str:
+        """One line naming the gait: a gait (or free stroke) of its model to its target, or
+        reaching a pose for the target-free objectives and prescribed gaits (no target was given)."""
+        kind = "gait" if self.periodic else "free stroke"
+        aimed = self.objective not in TARGET_FREE_OBJECTIVES and self.objective != PRESCRIBED_OBJECTIVE
+        pose = f"(x, y, theta) = ({', '.join(f'{c:.6g}' for c in _rounding_noise_to_zero(self.target))})"
+        return f"{kind} of {self.swimmer.name} {'to target' if aimed else 'reaching'} {pose}"
+
     def summary(self) -> str:
         """A few lines for people: status, energy, errors, iterations and time."""
         v = self.verification
-        kind = "gait" if self.periodic else "free stroke"
         lines = [
-            f"{kind} of {self.swimmer.name} to target (x, y, theta) = ({', '.join(f'{c:.6g}' for c in self.target)})",
+            self.title(),
             f"  status        {self.status.value}",
             f"  objective     {self.objective}; energy {self.energy:.6g}, effort {self.effort:.6g} (over {self.cycles} cycle{'s' if self.cycles > 1 else ''})",
             f"  duration      T = {self.duration:.6g} per cycle, K = {self.cycles}",
@@ -725,8 +737,11 @@ def check_gait_dict(data: Any, swimmer: Swimmer | None = None) -> dict[str, Any]
     if unknown:
         raise InputError(f"unknown gait key {unknown[0]!r}; accepted: {', '.join(accepted)}")
     model, params = data["model"], data["parameters"]
-    if not isinstance(model, str) or model not in models.available():
-        raise InputError(f"gait key 'model' must be one of {', '.join(models.available())}, got {model!r}")
+    if not isinstance(model, str) or (swimmer is None and model not in models.available()):
+        raise InputError(
+            f"gait key 'model' must be one of {', '.join(models.available())}, got {model!r} (a gait of a swimmer "
+            "of your own loads with Gait.load(path, swimmer=...); the CLI reads gaits of the library's models only)"
+        )
     if not isinstance(params, Mapping):
         raise InputError(f"gait key 'parameters' must be an object, got {params!r}")
     if swimmer is None:

@@ -477,13 +477,13 @@ class Planner:
         * ``periodic``, ``end``: ``periodic=False`` plans a free stroke over one horizon T whose
           end shape is ``end`` (a shape, ``"free"`` or ``"start"``).
 
-        Discretisation (:class:`~gaitopt.options.Discretisation`): ``intervals`` N, ``degree`` d,
-        ``scheme`` (``"legendre"`` or ``"radau"``), ``mesh`` (interval boundaries in normalised
-        time for an unequal mesh; it sets N).
+        Discretisation (:class:`~gaitopt.options.Discretisation`): ``intervals`` N (default 40),
+        ``degree`` d (default 3), ``scheme`` (``"legendre"``, the default, or ``"radau"``),
+        ``mesh`` (interval boundaries in normalised time for an unequal mesh; it sets N).
 
         Solver (:class:`~gaitopt.options.SolverOptions`):
 
-        * ``starts``: number of starts solved on the full mesh (the best verified gait is returned):
+        * ``starts`` (default 4): number of starts solved on the full mesh (the best verified gait is returned):
           with the global search, the cheapest distinct minima of the coarse screen (those within
           10% of the best); without it, the best-ranked bracket loops. The efficiency's search
           solves every distinct forward loop whatever ``starts``.
@@ -498,10 +498,10 @@ class Planner:
         * ``solver_options``: extra IPOPT options (e.g. ``{"max_iter": 1000}``).
         * ``progress``: ``True`` prints every IPOPT iteration; a callable ``f(iteration, objective,
           infeasibility)`` receives them.
-        * ``check_controllability``: refuse (``UncontrollableError``) a model that is not gait
+        * ``check_controllability`` (default True): refuse (``UncontrollableError``) a model that is not gait
           controllable at the start shape.
-        * ``verify_tolerance``: largest accepted verified pose error, loop closure and collocation disagreement.
-        * ``refine``: how many times a converged gait that fails verification is re-solved on a
+        * ``verify_tolerance`` (default 1e-06): largest accepted verified pose error, loop closure and collocation disagreement.
+        * ``refine`` (default 3): how many times a converged gait that fails verification is re-solved on a
           refined mesh, started from it (0 disables). Each time, the intervals of the failed gait whose own
           integration error (:func:`gaitopt.verification.interval_defects`) is largest are halved
           (repeatedly) until the predicted error is a quarter of the tolerance, and their
@@ -545,7 +545,7 @@ class Planner:
             if not report.gait_controllable:
                 raise UncontrollableError(
                     f"{problem.swimmer.name} is not gait controllable at s0 = {tuple(round(float(v), 6) for v in problem.nominal_start)}: "
-                    f"{report.explanation} (pass check_controllability=False to try anyway)"
+                    f"{report.explanation} (the API's check_controllability=False tries anyway)"
                 )
         self.problem: PlanningProblem = problem
         self.discretisation: Discretisation = discretisation
@@ -652,7 +652,7 @@ class Planner:
         )
         gait = stage.gait(chosen, report, self._evidence(runs, screened, report.chosen))
         if throw and not gait.succeeded:
-            raise PlanningError(gait.failure())
+            raise PlanningError(gait.failure(), gait=gait)
         return gait
 
     def _attempts(

@@ -281,7 +281,7 @@ def make_problem(
     rates = _rates(swimmer, max_rate)
     if objective == "time":
         if not isinstance(dur, tuple):
-            raise InputError("objective='time' needs a free duration: pass duration=(T_min, T_max)")
+            raise InputError("objective='time' needs a free duration: pass duration=(T_min, T_max) (in a problem file's [gait]: duration = [T_min, T_max])")
         unbounded = [n for n, r in zip(swimmer.shape_names, rates) if not np.isfinite(r)]
         if unbounded:
             raise InputError(

@@ -74,6 +74,7 @@ from .errors import InputError, ProblemFileError
 from .gait import Gait
 from .ipopt_options import check_solver_options
 from .limits import MAX_FILE_BYTES, MAX_LINKS, check_limit, check_model_scales, read_limited
+from .options import Discretisation, SolverOptions
 from ._arithmetic import CONSTANTS, parse_number
 from ._simulate import DEFAULT_ATOL, DEFAULT_RTOL
 from .planner import Planner
@@ -101,7 +102,7 @@ NUMBER = "number or expression"
 TOP = (
     Key("model", "string", "a library model: " + ", ".join(models.available()), "required", 'model = "stretching"'),
     Key("description", "string", "free text, printed by `gaitopt plan`", '""', 'description = "swim forward"'),
-    Key("expect", "string", "`success`, or `uncontrollable` for a problem meant to fail", '"success"', 'expect = "uncontrollable"'),
+    Key("expect", "string", "`success`, or `uncontrollable` for a problem meant to fail: a record of intent, which the test suite checks the shipped files against (`gaitopt plan` does not read it)", '"success"', 'expect = "uncontrollable"'),
     Key("variables", "table", "names for use in expressions, each a number or an expression of earlier ones", "{}", "[variables]\nL = 1.0"),
     Key("parameters", "table", "model parameters (see below); `drag_ratio` = C_perp / C_par is accepted for `c_perp`", "model's", "[parameters]\nlength = \"L\""),
     Key("target", "table", "pose (x, y, theta) to reach, relative to the start pose (none for the displacement and efficiency objectives)", "required", "[target]\nx = \"0.05*L\""),
@@ -145,7 +146,7 @@ DISCRETISATION = (
     Key("intervals", "integer", "collocation intervals N per cycle", None, "intervals = 60"),
     Key("degree", "integer", "collocation degree d (1..9)", None, "degree = 4"),
     Key("scheme", "string", "`legendre` or `radau`", None, 'scheme = "radau"'),
-    Key("starts", "integer", "initial loops solved from", None, "starts = 2"),
+    Key("starts", "integer", "the most starts solved on the full mesh: with the default global search, the coarse screen's minima within 10% of its best (so often fewer); the summary's IPOPT iterations exclude the screen's", None, "starts = 2"),
     Key("refine", "integer", "mesh refinements of a gait that fails verification", None, "refine = 0"),
     Key("compile", "boolean", "evaluate the NLP as compiled C (needs a C compiler)", None, "compile = true"),
 )
@@ -504,6 +505,11 @@ def parse_problem(data: Mapping[str, Any], p: str) -> ProblemFile:
         if not isinstance(disc["compile"], bool):
             raise file_error(p, f"discretisation.compile must be true or false, got {disc['compile']!r}")
         opts["compile"] = disc["compile"]
+    try:  # checked here, so that the message names the file
+        Discretisation(**{k: opts[k] for k in ("intervals", "degree", "scheme") if k in opts})
+        SolverOptions(**{k: opts[k] for k in ("starts", "refine") if k in opts})
+    except InputError as exc:
+        raise file_error(p, f"[discretisation]: {exc}") from None
 
     solver = _table(p, data, "solver")
     try:

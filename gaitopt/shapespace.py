@@ -683,6 +683,8 @@ def _slice(swimmer: Swimmer, fixed: Mapping[str, float] | None) -> tuple[tuple[i
             raise InputError(f"fixed {name} = {v:g} is outside its bounds [{swimmer.lower[i]:g}, {swimmer.upper[i]:g}]")
         values[swimmer.shape_names[i]] = v
     free = tuple(i for i, n in enumerate(swimmer.shape_names) if n not in values)
+    if swimmer.n_shape < 2:
+        raise InputError(f"a shape space is 2-D: model {swimmer.name!r} has one shape variable ({swimmer.shape_names[0]}), so it has no shape-space figure")
     if len(free) != 2:
         raise InputError(
             f"a shape space is 2-D: model {swimmer.name!r} has shape ({', '.join(swimmer.shape_names)}), so fix "

@@ -57,7 +57,8 @@ DEFAULT_CHUNK = 8
 _AXIS = "list, or {from, to, num}"
 _AXES_KEY = Key("axes", "table", "values to sweep (below); every combination is a task", "required", "[axes]\nx = [0.01, 0.02]")
 SWEEP_TOP = tuple(
-    k for top in TOP if top.name not in ("expect", "target") for k in ((top, _AXES_KEY) if top.name == "parameters" else (top,))
+    k for top in TOP if top.name not in ("expect", "target", "prescribed")  # a sweep plans: no given gait
+    for k in ((top, _AXES_KEY) if top.name == "parameters" else (top,))
 )
 AXES = (
     Key("x", _AXIS, "target x values", "[0]", "x = { from = -0.04, to = 0.04, num = 5 }"),
@@ -160,6 +161,8 @@ def load_sweep(path: str | Path) -> SweepSpec:
     p = str(path)
     data = read_toml(path, "sweep")
     for key in data:
+        if key == "prescribed":
+            raise file_error(p, "a sweep plans gaits over its [axes]: a [prescribed] gait cannot be swept (gaitopt plan simulates one)")
         if key not in TOP_KEYS:
             raise file_error(p, f"unknown key {key!r} in the file; accepted: {', '.join(TOP_KEYS)}")
     model = data.get("model")
@@ -545,7 +548,7 @@ def sweep(
         ``workers=1`` runs in this process), a ``concurrent.futures.Executor``, or a
         ``dask.distributed.Client`` (``pip install "gaitopt[distributed]"``).
     workers
-        Processes of the local pool when ``executor`` is ``None`` (default: all cores).
+        Processes of the local pool when ``executor`` is ``None``, at least 1 (default: all cores).
     resume
         Skip tasks whose id is already in ``out``.
     progress
@@ -558,6 +561,8 @@ def sweep(
         until they agree, and the rows in ``out`` are replaced by the cheapest results.
     """
     spec = spec if isinstance(spec, SweepSpec) else load_sweep(spec)
+    if workers is not None:
+        workers = check_integer("workers", workers, 1)  # 0 or -1 would silently mean serial
     out = Path(out)
     all_tasks = tasks(spec)
     fh = _open_locked(out)

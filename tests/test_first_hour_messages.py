@@ -1,0 +1,155 @@
+"""What a new user reads when something is off: the CLI and the errors name what they can act on.
+
+Found by a first-hour review (session 9): each message below once named a Python keyword the
+CLI has no flag for, a start shape the user never gave, or left out the number that failed.
+"""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+import gaitopt
+from gaitopt import errors, models
+from gaitopt.cli import main
+from gaitopt.gait import Gait, Status
+from gaitopt.problem_file import solve_problem
+
+from hostile import BASE, write
+
+
+def cli(argv, capsys, code):
+    """Run the CLI in-process; assert the exit code and no traceback; return (stdout, stderr)."""
+    assert main([str(a) for a in argv]) == code
+    captured = capsys.readouterr()
+    assert "Traceback" not in captured.err
+    return captured.out, captured.err
+
+
+@pytest.fixture(scope="module")
+def saved(tmp_path_factory):
+    path = tmp_path_factory.mktemp("gait") / "p.toml"
+    path.write_text(BASE)
+    gait = solve_problem(path)
+    assert gait.succeeded
+    return gait.to_dict()
+
+
+def test_verify_names_the_bounds_the_shapes_leave(saved, tmp_path, capsys):
+    data = json.loads(json.dumps(saved))
+    data["parameters"]["joint_limit"] = 0.6  # narrower than the gait's joint angles (up to 0.84), wider than s*
+    path = tmp_path / "narrow.json"
+    path.write_text(json.dumps(data))
+    out, _ = cli(["verify", path], capsys, 1)
+    assert "bounds           the shapes leave the model's bounds by up to" in out and "FAILED" in out
+
+
+def test_verify_names_its_own_flags_for_the_stokes_radius(saved, tmp_path, capsys):
+    path = tmp_path / "g.json"
+    path.write_text(json.dumps(saved))
+    assert main(["verify", str(path), "--flow", "stokes"]) == 2
+    assert "--flow stokes needs --radius R" in capsys.readouterr().err
+    assert main(["verify", str(path), "--radius", "0.01"]) == 2
+    assert "--radius applies only to --flow stokes" in capsys.readouterr().err
+
+
+def test_a_failed_plan_names_the_start_asked_for_not_its_iterate(tmp_path, capsys):
+    # the default start is the reference shape s*; the failed iterate moved off it
+    path = write(tmp_path, 'model = "stretching"\n[target]\nx = 5.0\n[discretisation]\nintervals = 10\nstarts = 1\nrefine = 0\n'
+                 '[solver]\nmax_iter = 5\n')
+    out, _ = cli(["plan", path, "--quiet"], capsys, 1)
+    line = [x for x in out.splitlines() if x.startswith("  start shape")]
+    assert line == ['  start shape   reference shape s* (sigma=0.785398, gamma_plus=1, gamma_minus=1); [gait] start = "free" lets the '
+                    "optimiser choose it"]
+
+
+def test_a_planning_error_carries_its_gait_and_an_iteration_limit_is_named():
+    sw = models.purcell()
+    with pytest.raises(errors.PlanningError) as info:
+        gaitopt.plan(sw, (0.02, 0.0, 0.0), intervals=12, starts=1, refine=0, search="none", solver_options={"max_iter": 3})
+    gait = info.value.gait
+    assert isinstance(gait, Gait) and gait.status is Status.NOT_CONVERGED
+    text = str(info.value)
+    assert text == gait.failure()
+    assert "(1 start; best: Maximum_Iterations_Exceeded" in text and "raise max_iter" in text
+    assert "is returned" not in text  # nothing is returned when it raises
+
+
+def test_a_target_turn_of_many_radians_is_called_radians_when_it_fails():
+    sw = models.purcell()
+    g = gaitopt.plan(sw, (0.0, 0.0, 45.0), intervals=12, starts=1, refine=0, search="none", solver_options={"max_iter": 3}, throw=False)
+    assert g.status is Status.NOT_CONVERGED
+    assert f"theta is in radians (45 rad is {45 / (2 * math.pi):.3g} turns)" in g.failure()
+
+
+def test_a_target_free_gait_is_titled_by_the_pose_it_reaches():
+    sw = models.purcell()
+    prescribed = gaitopt.simulate_gait(sw, gaitopt.Fourier(sw.reference_shape, [[0.2, 0.0]], [[0.0, 0.2]]), 1.0, intervals=16)
+    assert prescribed.title().startswith("gait of purcell reaching (x, y, theta) = (")
+    assert prescribed.summary().splitlines()[0] == prescribed.title()
+
+
+@pytest.mark.parametrize(
+    "lines, message",
+    [("degree = 0", "[discretisation]: degree must be an integer >= 1, got 0"), ('scheme = "gauss"', "[discretisation]: unknown scheme 'gauss'")],
+)
+def test_discretisation_errors_name_the_file(tmp_path, capsys, lines, message):
+    path = write(tmp_path, BASE.replace("[discretisation]\n", f"[discretisation]\n{lines}\n"))
+    _, err = cli(["plan", path], capsys, 2)
+    assert f"{path}: {message}" in err
+
+
+def test_a_sweep_refuses_a_prescribed_gait_by_name(tmp_path, capsys):
+    path = write(tmp_path, 'model = "purcell"\n[axes]\nx = [0.01]\n[prescribed]\nduration = 1.0\n', "s.toml")
+    _, err = cli(["sweep", path, "--out", tmp_path / "s.jsonl"], capsys, 2)
+    assert "a [prescribed] gait cannot be swept" in err
+
+
+def test_cli_messages_checked_before_printing(capsys):
+    assert main(["brackets", "purcell", "--depth", "0"]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == "" and "depth must be an integer >= 1, got 0" in captured.err
+    assert main(["shape-space", "scallop", "--plot", "s.png"]) == 2
+    assert "has one shape variable (sigma), so it has no shape-space figure" in capsys.readouterr().err
+
+
+def test_version(capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["--version"])
+    assert info.value.code == 0 and capsys.readouterr().out.strip() == f"gaitopt {gaitopt.__version__}"
+
+
+def test_a_gait_of_a_swimmer_of_ones_own_loads_with_that_swimmer(tmp_path):
+    import casadi as ca
+
+    def segments(s, eta):
+        e = lambda a: ca.vertcat(ca.cos(a), ca.sin(a))  # noqa: E731
+        return [gaitopt.Segment(0, 1, eta * e(s[0])), gaitopt.Segment(0, s[1], eta * e(-s[0]))]
+
+    sw = gaitopt.Swimmer("mine", ("sigma", "b"), segments, lower=(0.2, 0.2), upper=(2.9, 2.0), reference_shape=(0.8, 1.0))
+    g = gaitopt.simulate_gait(sw, gaitopt.Fourier(sw.reference_shape, [[0.2, 0.0]], [[0.0, 0.2]]), 1.0, intervals=16)
+    path = tmp_path / "mine.json"
+    g.save(path)
+    back = Gait.load(path, swimmer=sw)
+    np.testing.assert_array_equal(back.node_shapes, g.node_shapes)
+    with pytest.raises(errors.InputError, match=r"Gait.load\(path, swimmer=...\)"):
+        Gait.load(path)
+
+
+def test_the_planner_states_the_defaults_of_its_options():
+    from gaitopt.options import Discretisation, SolverOptions
+
+    doc = gaitopt.Planner.__doc__
+    d, o = Discretisation(), SolverOptions()
+    for text in (f"``intervals`` N (default {d.intervals})", f"``degree`` d (default {d.degree})", f'``"{d.scheme}"``, the default',
+                 f"``starts`` (default {o.starts})", f"``check_controllability`` (default {o.check_controllability})",
+                 f"``verify_tolerance`` (default {o.verify_tolerance:g})", f"``refine`` (default {o.refine})"):
+        assert text in " ".join(doc.split()), text
+
+
+def test_a_sweep_refuses_zero_workers_before_anything_runs(tmp_path, capsys):
+    path = write(tmp_path, 'model = "purcell"\n[axes]\nx = [0.01]\n[discretisation]\nintervals = 12\n', "s.toml")
+    out = tmp_path / "s.jsonl"
+    _, err = cli(["sweep", path, "--out", out, "--workers", "0"], capsys, 2)
+    assert "workers must be an integer >= 1, got 0" in err and not out.exists()
