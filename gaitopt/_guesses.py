@@ -33,6 +33,11 @@ from .problem import PlanningProblem
 _STEPS = 96  # Lie-group midpoint steps of the cheap simulation (a guess needs ~1e-3 accuracy)
 _MAX_RADIUS = 0.45  # in units of the room to the nearest bound; 0.5 touches it
 MAX_STROKES = 4  # the most strokes per cycle of a repeated candidate loop (ranked_loops)
+# A target is beyond one stroke when it is FAR times farther than any candidate loop of the
+# largest radius moves: IPOPT grows single strokes past that radius. Measured on the stretching
+# swimmer (energy): targets 1.01 to 1.18 times that reach ((0.6, 0, 0), (0.7, 0, 0) and a turn
+# of 0.3 rad) were planned from single strokes; at 1.35 ((0.8, 0, 0)) they failed.
+FAR = 1.25
 ELLIPSE_LABEL = "ellipse(least-squares areas)"  # the one candidate made for the target's direction
 
 
@@ -166,13 +171,29 @@ def _normalised(pb: PlanningProblem, v: np.ndarray) -> np.ndarray:
 def ranked_loops(pb: PlanningProblem, s0: np.ndarray, g_c: np.ndarray, count: int, strokes: bool = False) -> list[Loop]:
     """The ``count`` best candidate loops for cycle displacement ``g_c``, scaled to it.
 
-    With ``strokes``, when ``g_c`` is farther (in the normalised pose norm) than any loop
-    of the largest radius moves in one traversal, each loop is followed by itself run ``m``
-    times per cycle, ``m >= 2`` the fewest strokes (at most :data:`MAX_STROKES`) of its
-    largest size that would move that far, each scaled to ``1/m`` of the way. A single
-    stroke then has to discover the repetition by itself, which IPOPT rarely does: the stretching swimmer's energy to (0.8, 0, 0) from
-    single strokes converged to a gait that failed verification (N = 40, energy 53.3) and
-    stopped at 300 iterations on N = 263; from two strokes, it verified at 39.12 (N = 205).
+    With ``strokes``, when ``g_c`` is :data:`FAR` times farther (in the normalised pose norm)
+    than any candidate loop of the largest radius moves in one traversal, the loops follow
+    again, each run ``m`` times per cycle: ``m >= 2`` the fewest strokes
+    (at most :data:`MAX_STROKES`) of its largest size that would move that far, each
+    scaled to ``1/m`` of the way. A single stroke has to discover the repetition by itself,
+    which IPOPT rarely does: the stretching swimmer's energy to (0.8, 0, 0) from single
+    strokes converged to a gait that failed verification (N = 40, energy 53.3), then stopped
+    at 300 iterations on N = 263; seeded by hand with a loop run twice, it verified at 39.12
+    (N = 205); from the screen's repeated strokes, at 39.47 (N = 218). Such a target doubles
+    the screen, which is a small part of its plan (14 s for (0.8, 0, 0)).
+
+    Parameters
+    ----------
+    pb
+        The planning problem.
+    s0
+        The start shape the loops pass through.
+    g_c
+        The cycle displacement to reach.
+    count
+        How many loops, best-ranked first (the repeated strokes come after them).
+    strokes
+        Whether to add the repeated strokes of a far target (the global search's screen).
     """
     target = _normalised(pb, se2.log(g_c))
     size = np.linalg.norm(target)
@@ -186,24 +207,25 @@ def ranked_loops(pb: PlanningProblem, s0: np.ndarray, g_c: np.ndarray, count: in
             continue
         scored.append((float(d1 @ direction / n1), loop, n1))
     scored.sort(key=lambda t: -t[0])
-    reach = {}  # the displacement of one stroke of the largest radius, normalised (its size)
-    if strokes and size > 0:
-        reach = {id(loop): np.linalg.norm(_normalised(pb, se2.log(displacement(pb, s0, loop.scaled(_MAX_RADIUS))))) for _, loop, _ in scored}
-    far = bool(reach) and size > max(reach.values())  # no single stroke moves that far, in any direction
-    out = []
+    out, repeated = [], []
     for _score, loop, n1 in scored[: max(count, 1)]:
         d2 = _normalised(pb, se2.log(displacement(pb, s0, loop.scaled(r0 / 2))))
         n2 = max(np.linalg.norm(d2), 1e-300)
         order = float(np.clip(np.log2(n1 / n2), 1.5, 3.5))
 
-        def radius_for(distance: float) -> float:
+        def radius_for(distance: float, n1: float = n1, order: float = order) -> float:  # bound now, called later
             return float(min(r0 * (distance / n1) ** (1 / order), _MAX_RADIUS)) if distance > 0 else r0
 
         out.append(loop.scaled(radius_for(size)))
-        if far:
-            m = int(min(np.ceil(size / max(reach[id(loop)], 1e-300)), MAX_STROKES))
+        repeated.append((loop, radius_for))
+    if not (strokes and size > 0):
+        return out
+    reach = [np.linalg.norm(_normalised(pb, se2.log(displacement(pb, s0, t[1].scaled(_MAX_RADIUS))))) for t in scored]
+    if size > FAR * max(reach, default=0.0):  # no single stroke of the largest size moves nearly that far, in any direction
+        for (loop, radius_for), r in zip(repeated, reach):
+            m = int(min(np.ceil(size / max(r, 1e-300)), MAX_STROKES))
             out.append(loop.repeated(m, radius_for(size / m)))
-    return out[:count]
+    return out
 
 
 def loop_nodes(pb: PlanningProblem, s0: np.ndarray, loop: Loop, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -425,9 +447,9 @@ def symmetric_closure(pb: PlanningProblem, loops: list[Loop]) -> list[Loop]:
     out = list(loops)
     vectors = [loop.vector() for loop in out]
     for loop in loops:
-        if loop.label == ELLIPSE_LABEL:
+        if loop.label.startswith(ELLIPSE_LABEL):  # also repeated
             continue  # made for this target's direction: its images serve the counterparts' targets
-        images = [Loop(f"{loop.label} reversed", loop.a, -loop.b, loop.radius)]
+        images = [replace(loop, label=f"{loop.label} reversed", b=-loop.b)]  # replace: keeps folds
         for sym in syms:  # s0 is fixed, so s - s0 maps by P alone
             m = loop.mirrored(sym)
             images += [m, replace(m, label=f"{m.label} reversed", b=-m.b)]

@@ -56,8 +56,9 @@ def integrator(name: str, dae: dict[str, Any], t0: float, tf: Any, rtol: float, 
     t0, tf
         Initial time, and the output time or times.
     rtol, atol
-        Relative and absolute tolerances.
+        Relative and absolute tolerances, each in (0, 1) (:func:`check_tolerance`).
     """
+    rtol, atol = check_tolerance("rtol", rtol), check_tolerance("atol", atol)  # CVODES' own errors name neither
     return ca.integrator(name, INTEGRATOR, dae, t0, tf, {"abstol": atol, "reltol": rtol, **INTEGRATOR_OPTIONS})
 
 

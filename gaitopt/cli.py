@@ -321,8 +321,8 @@ def _cmd_verify(args: argparse.Namespace) -> int:
     print(f"  {'loop closure    ' if gait.periodic else 'end-shape error '} {v.loop_closure:.3e}")
     print(f"  energy           {v.energy:.8g} (stored {gait.energy:.8g}, relative difference {v.energy_error:.1e})")
     print(f"  collocation      {v.collocation_error:.3e} (integrated vs. collocation cycle displacement)")
-    if v.bound_violation > v.tolerance:
-        print(f"  bounds           the shapes leave the model's bounds by up to {v.bound_violation:.3e}")
+    if v.bounds_note():
+        print(f"  bounds           {v.bounds_note()}")
     print(f"  integrator       {v.integrator}")
     print(f"  {'PASSED' if v.passed else 'FAILED'} at tolerance {v.tolerance:g} (energy: relative {v.energy_tolerance:g})")
     return 0 if v.passed else 1
@@ -345,6 +345,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
     spec = load_sweep(args.file)
     check_outputs([("--out", args.out, None)], inputs=[args.file])
+    if args.workers is not None:
+        check_integer("--workers", args.workers, 1)
     executor = None
     if args.scheduler:
         try:

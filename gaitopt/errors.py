@@ -45,8 +45,21 @@ class PlanningError(GaitoptError, RuntimeError):
     """
 
     def __init__(self, message: str, gait: Any = None) -> None:
+        """
+        Parameters
+        ----------
+        message
+            Why, with the numbers and what to try (``gait.failure()`` where there is a gait).
+        gait
+            The failed gait, or None.
+        """
         super().__init__(message)
         self.gait = gait
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        # Pickled without its gait (a Gait holds read-only mappings, which do not pickle): a
+        # worker's error reaches a process pool's caller as this error, not as a TypeError.
+        return (type(self), (str(self),))
 
 
 class ProblemFileError(InputError):

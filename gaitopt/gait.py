@@ -104,6 +104,13 @@ class Verification:
     energy_tolerance: float = DEFAULT_ENERGY_TOLERANCE
     bound_violation: float = 0.0  # a default: gait files written before it was checked still load
 
+    def bounds_note(self) -> str:
+        """How far the shapes leave the model's bounds, for people; empty within the tolerance
+        (IPOPT's bound relaxation leaves ~1e-11 on gaits that ride a bound)."""
+        if self.bound_violation > self.tolerance:
+            return f"the shapes leave the model's bounds by up to {self.bound_violation:.2e}"
+        return ""
+
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dictionary (see :meth:`from_dict`)."""
         return asdict(self)
@@ -624,8 +631,8 @@ class Gait:
         if v is not None:
             closure = "loop closure" if self.periodic else "end-shape error"
             lines.append(f"  verified      pose error {v.pose_error_norm:.2e}, {closure} {v.loop_closure:.2e}, energy rel. diff {v.energy_error:.1e} ({v.integrator})")
-            if v.bound_violation > v.tolerance:  # IPOPT's bound relaxation leaves ~1e-11 on gaits that ride a bound
-                lines.append(f"  bounds        the shapes leave the model's bounds by up to {v.bound_violation:.2e}")
+            if v.bounds_note():
+                lines.append(f"  bounds        {v.bounds_note()}")
         r = self.solver
         if r is not None:
             objs = r.start_objectives
@@ -737,7 +744,9 @@ def check_gait_dict(data: Any, swimmer: Swimmer | None = None) -> dict[str, Any]
     if unknown:
         raise InputError(f"unknown gait key {unknown[0]!r}; accepted: {', '.join(accepted)}")
     model, params = data["model"], data["parameters"]
-    if not isinstance(model, str) or (swimmer is None and model not in models.available()):
+    if not isinstance(model, str):
+        raise InputError(f"gait key 'model' must be a model's name, got {model!r}")
+    if swimmer is None and model not in models.available():
         raise InputError(
             f"gait key 'model' must be one of {', '.join(models.available())}, got {model!r} (a gait of a swimmer "
             "of your own loads with Gait.load(path, swimmer=...); the CLI reads gaits of the library's models only)"

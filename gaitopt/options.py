@@ -97,8 +97,8 @@ class SolverOptions:
     Parameters
     ----------
     starts
-        Number of initial loops solved from; the cheapest verified gait is returned. With the
-        global search, the number of the screen's minima solved on the full mesh; the
+        The most starts solved on the full mesh; the cheapest verified gait is returned. With
+        the global search, the screen's minima within 10% of its best (so often fewer); the
         efficiency's search solves every distinct forward loop, whatever ``starts``.
     refine
         How many times a converged gait that fails verification is re-solved on a refined

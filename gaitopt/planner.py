@@ -8,7 +8,7 @@ The path of a planning call, from :func:`plan` to the verified :class:`~gaitopt.
    gait or a warm start, then bracket loops); converged runs are verified, cheapest first.
 3. A run that converged but failed verification is solved again, from itself, on a refined mesh (a new stage).
 4. The chosen run becomes the one ``Gait``, with its verification and ``SolverReport``; a failed
-   status raises ``PlanningError(gait.failure())`` unless ``throw=False``.
+   status raises ``PlanningError(gait.failure(), gait=gait)`` unless ``throw=False``.
 """
 
 from __future__ import annotations

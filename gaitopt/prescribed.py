@@ -293,7 +293,7 @@ def simulate_gait(
             if lo < sw.lower[i] - 1e-12 or hi > sw.upper[i] + 1e-12:
                 raise ShapeBoundsError(
                     f"the gait's {var} ranges over [{lo:g}, {hi:g}], outside the model's bounds [{sw.lower[i]:g}, {sw.upper[i]:g}] "
-                    "(pass check_bounds=False to simulate it anyway)"
+                    "(the API's check_bounds=False simulates it anyway)"
                 )
     interpolation_error = float(np.max(np.abs(poly - dense)))
     if interpolation_error > tol:

@@ -561,7 +561,7 @@ def sweep(
         until they agree, and the rows in ``out`` are replaced by the cheapest results.
     """
     spec = spec if isinstance(spec, SweepSpec) else load_sweep(spec)
-    if workers is not None:
+    if executor is None and workers is not None:
         workers = check_integer("workers", workers, 1)  # 0 or -1 would silently mean serial
     out = Path(out)
     all_tasks = tasks(spec)

@@ -54,14 +54,21 @@ def test_verify_names_its_own_flags_for_the_stokes_radius(saved, tmp_path, capsy
     assert "--radius applies only to --flow stokes" in capsys.readouterr().err
 
 
-def test_a_failed_plan_names_the_start_asked_for_not_its_iterate(tmp_path, capsys):
-    # the default start is the reference shape s*; the failed iterate moved off it
-    path = write(tmp_path, 'model = "stretching"\n[target]\nx = 5.0\n[discretisation]\nintervals = 10\nstarts = 1\nrefine = 0\n'
-                 '[solver]\nmax_iter = 5\n')
-    out, _ = cli(["plan", path, "--quiet"], capsys, 1)
-    line = [x for x in out.splitlines() if x.startswith("  start shape")]
-    assert line == ['  start shape   reference shape s* (sigma=0.785398, gamma_plus=1, gamma_minus=1); [gait] start = "free" lets the '
-                    "optimiser choose it"]
+def test_a_failed_plan_names_the_start_asked_for_not_its_iterate(saved):
+    # a failed plan's iterate need not keep its fixed start: the line names the start asked for
+    import dataclasses
+
+    from gaitopt.cli import _start_line
+
+    gait = Gait.from_dict(saved)
+    shapes = np.array(gait.node_shapes)
+    shapes[0, 0] += 0.01  # an iterate that left s0
+    moved = dataclasses.replace(gait, node_shapes=shapes)
+    s_star = ", ".join(f"{n}={v:.6g}" for n, v in zip(gait.swimmer.shape_names, gait.swimmer.reference_shape))
+    assert _start_line(moved, None).startswith(f"  start shape   reference shape s* ({s_star});")
+    given = (0.4, -0.5)
+    assert _start_line(moved, given) == "  start shape   given (alpha_1=0.4, alpha_2=-0.5)"
+    assert _start_line(moved, "free").startswith(f"  start shape   free (optimised: alpha_1={shapes[0, 0, 0]:.6g}")
 
 
 def test_a_planning_error_carries_its_gait_and_an_iteration_limit_is_named():
@@ -152,4 +159,13 @@ def test_a_sweep_refuses_zero_workers_before_anything_runs(tmp_path, capsys):
     path = write(tmp_path, 'model = "purcell"\n[axes]\nx = [0.01]\n[discretisation]\nintervals = 12\n', "s.toml")
     out = tmp_path / "s.jsonl"
     _, err = cli(["sweep", path, "--out", out, "--workers", "0"], capsys, 2)
-    assert "workers must be an integer >= 1, got 0" in err and not out.exists()
+    assert "--workers must be an integer >= 1, got 0" in err and not out.exists()
+
+
+def test_a_planning_error_survives_a_process_pool(tmp_path):
+    import pickle
+
+    g = gaitopt.plan(models.purcell(), (0.02, 0.0, 0.0), intervals=12, starts=1, refine=0, search="none", solver_options={"max_iter": 3}, throw=False)
+    err = errors.PlanningError(g.failure(), gait=g)
+    back = pickle.loads(pickle.dumps(err))  # as a worker's exception reaches the caller
+    assert isinstance(back, errors.PlanningError) and str(back) == str(err) and back.gait is None

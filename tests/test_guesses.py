@@ -83,3 +83,15 @@ def test_only_a_target_beyond_one_stroke_gets_repeated_strokes():
         assert loop.radius <= 0.45 + 1e-12
         shapes = loop.shape(s0, phi)
         assert np.all(shapes >= pb.lower - 1e-12) and np.all(shapes <= pb.upper + 1e-12)
+
+
+def test_the_symmetric_closure_keeps_the_strokes_of_a_repeated_loop():
+    sw = models.stretching()
+    pb = make_problem(sw)
+    s0 = pb.nominal_start
+    far = guesses.ranked_loops(pb, s0, np.array([0.8, 0.0, 0.0]), 1000, strokes=True)
+    closed = guesses.symmetric_closure(pb, far)
+    for loop in closed:
+        if "strokes" in loop.label:
+            assert loop.folds > 1, loop.label  # its mirror and reversed images are repeated too
+    assert sum(loop.folds > 1 for loop in closed) > sum(loop.folds > 1 for loop in far)

@@ -54,3 +54,17 @@ def test_verification_checks_the_shapes_against_the_model_bounds():
     assert "outside the bounds" in wide.failure() and "check_bounds=False" in wide.failure()
     inside = gaitopt.simulate_gait(sw, gaitopt.Fourier([0.0, 0.0], [[0.3, 0.0]], [[0.0, 0.3]]), 1.0, intervals=16)
     assert inside.verification.bound_violation == 0.0 and inside.verification.passed
+
+
+def test_every_integrator_refuses_tolerances_cvodes_cannot_use():
+    """The one integrator builder checks rtol and atol (simulate, simulate_piecewise and verify build theirs with it)."""
+    from gaitopt import models
+    import casadi as ca
+
+    from gaitopt._simulate import simulate
+    from gaitopt.errors import InputError
+
+    sw = models.purcell()
+    for bad, message in ((5.0, "rtol must be in \\(0, 1\\)"), (-1.0, "rtol must be a positive finite number")):
+        with pytest.raises(InputError, match=message):
+            simulate(sw, lambda t: ca.vertcat(0.1 * t, 0.0 * t), [0.0, 1.0], rtol=bad)
