@@ -41,12 +41,13 @@ import numpy as np
 
 import gaitopt
 from gaitopt import _search, models
+from gaitopt.limits import MAX_STARTS
 
 ROOT = Path(__file__).resolve().parent.parent
 OUT = Path(__file__).resolve().parent / "results"
 CACHE = OUT / "optimality_reference.json"
 REFERENCE_INTERVALS = 80
-ALL_STARTS = 100  # more than there are candidate loops: every one is a start
+ALL_STARTS = MAX_STARTS  # more than there are candidate loops (at most 17): every one is a start
 REFINED = 2  # the cheapest gaits found on N = 40 that are solved again on N = 80
 REFERENCE_IPOPT = {"max_iter": 150}  # starts still unconverged by then end far from the best (measured on targets 1-2)
 
@@ -55,7 +56,9 @@ REFERENCE_IPOPT = {"max_iter": 150}  # starts still unconverged by then end far 
 # growing 2, telescopic 4, purcell 3.
 TARGETS: list[tuple[str, tuple[float, float, float], int, dict, str]] = [
     ("stretching", (0.0, 0.05, 0.0), 1, {}, "lateral 0.025 BL (issue: 39% worse)"),
-    ("stretching", (-0.02, 0.03, 0.2), 2, {"lower": (0.15, 0.5, 0.5), "upper": (1.4, 1.5, 1.5)}, "combined, narrow bounds (issue: 1.961 vs 1.439)"),
+    # narrow bounds: sigma <= 1.4 (the model's own lower bound pi/12: wider bounds than the
+    # model's are refused since session 8; this row had sigma >= 0.15, issue: 1.961 vs 1.439)
+    ("stretching", (-0.02, 0.03, 0.2), 2, {"lower": (np.pi / 12, 0.5, 0.5), "upper": (1.4, 1.5, 1.5)}, "combined, narrow bounds"),
     ("stretching", (0.0, 0.0, 0.3), 1, {}, "turn 0.3 rad"),
     ("stretching", (0.1, 0.1, 0.25), 2, {}, "combined 0.07 BL"),
     ("stretching", (0.0, 0.2, 0.0), 3, {}, "lateral 0.1 BL"),

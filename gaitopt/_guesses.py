@@ -33,11 +33,6 @@ from .problem import PlanningProblem
 _STEPS = 96  # Lie-group midpoint steps of the cheap simulation (a guess needs ~1e-3 accuracy)
 _MAX_RADIUS = 0.45  # in units of the room to the nearest bound; 0.5 touches it
 MAX_STROKES = 4  # the most strokes per cycle of a repeated candidate loop (ranked_loops)
-# A target is beyond one stroke when it is FAR times farther than any candidate loop of the
-# largest radius moves: IPOPT grows single strokes past that radius. Measured on the stretching
-# swimmer (energy): targets 1.01 to 1.18 times that reach ((0.6, 0, 0), (0.7, 0, 0) and a turn
-# of 0.3 rad) were planned from single strokes; at 1.35 ((0.8, 0, 0)) they failed.
-FAR = 1.25
 ELLIPSE_LABEL = "ellipse(least-squares areas)"  # the one candidate made for the target's direction
 
 
@@ -171,16 +166,15 @@ def _normalised(pb: PlanningProblem, v: np.ndarray) -> np.ndarray:
 def ranked_loops(pb: PlanningProblem, s0: np.ndarray, g_c: np.ndarray, count: int, strokes: bool = False) -> list[Loop]:
     """The ``count`` best candidate loops for cycle displacement ``g_c``, scaled to it.
 
-    With ``strokes``, when ``g_c`` is :data:`FAR` times farther (in the normalised pose norm)
-    than any candidate loop of the largest radius moves in one traversal, the loops follow
-    again, each run ``m`` times per cycle: ``m >= 2`` the fewest strokes
-    (at most :data:`MAX_STROKES`) of its largest size that would move that far, each
-    scaled to ``1/m`` of the way. A single stroke has to discover the repetition by itself,
-    which IPOPT rarely does: the stretching swimmer's energy to (0.8, 0, 0) from single
-    strokes converged to a gait that failed verification (N = 40, energy 53.3), then stopped
-    at 300 iterations on N = 263; seeded by hand with a loop run twice, it verified at 39.12
-    (N = 205); from the screen's repeated strokes, at 39.47 (N = 218). Such a target doubles
-    the screen, which is a small part of its plan (14 s for (0.8, 0, 0)).
+    With ``strokes``, the loops follow again, each run ``m`` times per cycle: ``m`` the
+    fewest strokes of its largest size (:data:`_MAX_RADIUS`) that would move as far as
+    ``g_c``, at least 2 and at most :data:`MAX_STROKES`, each scaled to ``1/m`` of the way.
+    The planner asks for them when a search from single strokes failed (see
+    :meth:`gaitopt.Planner.solve`): a single stroke has to discover the repetition by itself,
+    which IPOPT rarely does. How far one stroke reaches does not tell beforehand: the
+    stretching swimmer's energy to (0.8, 0, 0) failed from single strokes (a gait of energy
+    53.3 on N = 40 that failed verification, then 300 iterations on N = 263), while
+    telescopic's turn of 0.3 rad, farther in units of its loops' reach, was planned from them.
 
     Parameters
     ----------
@@ -193,7 +187,7 @@ def ranked_loops(pb: PlanningProblem, s0: np.ndarray, g_c: np.ndarray, count: in
     count
         How many loops, best-ranked first (the repeated strokes come after them).
     strokes
-        Whether to add the repeated strokes of a far target (the global search's screen).
+        Whether to add the repeated strokes (the global search's second screen).
     """
     target = _normalised(pb, se2.log(g_c))
     size = np.linalg.norm(target)
@@ -218,12 +212,10 @@ def ranked_loops(pb: PlanningProblem, s0: np.ndarray, g_c: np.ndarray, count: in
 
         out.append(loop.scaled(radius_for(size)))
         repeated.append((loop, radius_for))
-    if not (strokes and size > 0):
-        return out
-    reach = [np.linalg.norm(_normalised(pb, se2.log(displacement(pb, s0, t[1].scaled(_MAX_RADIUS))))) for t in scored]
-    if size > FAR * max(reach, default=0.0):  # no single stroke of the largest size moves nearly that far, in any direction
-        for (loop, radius_for), r in zip(repeated, reach):
-            m = int(min(np.ceil(size / max(r, 1e-300)), MAX_STROKES))
+    if strokes and size > 0:
+        for loop, radius_for in repeated:
+            reach = np.linalg.norm(_normalised(pb, se2.log(displacement(pb, s0, loop.scaled(_MAX_RADIUS)))))
+            m = int(np.clip(np.ceil(size / max(reach, 1e-300)), 2, MAX_STROKES))
             out.append(loop.repeated(m, radius_for(size / m)))
     return out
 

@@ -144,7 +144,7 @@ def coarse_solver_options(options: "SolverOptions") -> "SolverOptions":
     return replace(options, starts=1, refine=0, compile=False, progress=False, check_controllability=False, ipopt={**options.ipopt, **COARSE_OPTIONS})
 
 
-def screen(coarse: "_Stage", g_c: np.ndarray, target: np.ndarray) -> tuple[list[Screened], int]:
+def screen(coarse: "_Stage", g_c: np.ndarray, target: np.ndarray, strokes: bool = False) -> tuple[list[Screened], int]:
     """Solve every candidate loop on the coarse stage; the distinct minima, cheapest first.
 
     Parameters
@@ -155,6 +155,8 @@ def screen(coarse: "_Stage", g_c: np.ndarray, target: np.ndarray) -> tuple[list[
         The cycle displacement ``g_c``.
     target
         The target pose ``g* = (x, y, theta)`` after K cycles.
+    strokes
+        Also every loop run several times per cycle (:func:`gaitopt._guesses.ranked_loops`).
 
     Returns
     -------
@@ -165,7 +167,7 @@ def screen(coarse: "_Stage", g_c: np.ndarray, target: np.ndarray) -> tuple[list[
     pb, tr = coarse.problem, coarse.transcription
     p = tr.parameters(g_c)
     s0 = pb.nominal_start
-    loops = guesses.symmetric_closure(pb, guesses.ranked_loops(pb, s0, g_c, ALL_LOOPS, strokes=True))
+    loops = guesses.symmetric_closure(pb, guesses.ranked_loops(pb, s0, g_c, ALL_LOOPS, strokes=strokes))
     found = []
     for loop, a in zip(loops, coarse.run_all([(loop.label, coarse.guess_from_loop(loop, s0)) for loop in loops], p)):
         if a.converged:
@@ -242,7 +244,9 @@ def counterparts(pb: "PlanningProblem", target: np.ndarray) -> list[tuple[str, n
     return out
 
 
-def screen_symmetric(coarse: "_Stage", g_c: np.ndarray, target: np.ndarray) -> tuple[list[Screened], int, bool, tuple[str, ...]]:
+def screen_symmetric(
+    coarse: "_Stage", g_c: np.ndarray, target: np.ndarray, strokes: bool = False
+) -> tuple[list[Screened], int, bool, tuple[str, ...]]:
     """:func:`screen` of the target and of each of its :func:`counterparts`, their minima mapped back.
 
     Parameters
@@ -253,6 +257,8 @@ def screen_symmetric(coarse: "_Stage", g_c: np.ndarray, target: np.ndarray) -> t
         The cycle displacement of ``target``.
     target
         The target pose ``g*``.
+    strokes
+        Also the repeated strokes (see :func:`screen`).
 
     Returns
     -------
@@ -261,10 +267,10 @@ def screen_symmetric(coarse: "_Stage", g_c: np.ndarray, target: np.ndarray) -> t
         number of loops tried; whether every counterpart's cheapest minimum agreed with the
         target's own within :data:`DISTINCT_RTOL`; the counterparts' labels.
     """
-    own, tried = screen(coarse, g_c, target)
+    own, tried = screen(coarse, g_c, target, strokes)
     found, agree, labels = list(own), bool(own), []
     for label, g2, back in counterparts(coarse.problem, target):
-        other, n = screen(coarse, cycle_displacement(g2, coarse.problem.cycles), g2)
+        other, n = screen(coarse, cycle_displacement(g2, coarse.problem.cycles), g2, strokes)
         tried += n
         labels.append(label)
         if not other:

@@ -494,7 +494,11 @@ class Planner:
           ``optimality`` says whether they agreed) or ``"none"`` (the former default). The
           efficiency objective's search (either of the first two) solves every distinct
           candidate loop that moves along the direction on the full mesh instead; the
-          displacement objective's starts are its best-ranked loops.
+          displacement objective's starts are its best-ranked loops. When a screened search
+          to a target fails (no start converges, or its gait still fails verification after
+          the refinements), it runs once more with every loop also run several times per
+          cycle: a target beyond one stroke (measured: stretching to (0.8, 0, 0), which
+          failed in 111 s, verifies at energy 39.47 in 139 s).
         * ``solver_options``: extra IPOPT options (e.g. ``{"max_iter": 1000}``).
         * ``progress``: ``True`` prints every IPOPT iteration; a callable ``f(iteration, objective,
           infeasibility)`` receives them.
@@ -622,11 +626,21 @@ class Planner:
         build_time = stage.build_time
         screened: tuple[Any, ...] | None = None  # what the global search found (see _search.screen)
         refinements = 0  # of this solve (the stage may be a refined mesh of an earlier one)
+        strokes = False  # the second search, with repeated strokes (see _attempts)
+        first = (stage, count, initial_guess)
         while True:
-            attempts, screen = self._attempts(stage, g_c, g_star, count, initial_guess, refining=refinements > 0)
-            screened = screened or screen
+            attempts, screen = self._attempts(stage, g_c, g_star, count, initial_guess, refining=refinements > 0, strokes=strokes)
+            screened = screen if screen is not None else screened
             runs += [stage.report(a) for a in attempts]
             chosen = self._select(stage, attempts, g_star)
+            if chosen.status is not Status.OPTIMAL and not strokes and screened is not None and self.problem.needs_target and (
+                chosen.status is Status.NOT_CONVERGED or refinements >= self.options.refine
+            ):
+                # The global search from single strokes failed: search again with every loop
+                # also run several times per cycle, from the base mesh (issue 13's far targets).
+                strokes, refinements = True, 0
+                stage, count, initial_guess = first
+                continue
             if chosen.status is not Status.VERIFICATION_FAILED or refinements >= self.options.refine:
                 break
             # the mesh proved too coarse: solve again on a refined one, from this candidate
@@ -656,15 +670,23 @@ class Planner:
         return gait
 
     def _attempts(
-        self, stage: _Stage, g_c: np.ndarray, g_star: np.ndarray, count: int, initial_guess: Gait | None, refining: bool = False
+        self, stage: _Stage, g_c: np.ndarray, g_star: np.ndarray, count: int, initial_guess: Gait | None, refining: bool = False,
+        strokes: bool = False,
     ) -> tuple[list[_Attempt], tuple[Any, ...] | None]:
         """IPOPT runs on ``stage``: a given gait (``refining``: the failed gait of a coarser mesh) or
-        a warm start, then the global search (or bracket loops); with what the coarse screen found, when it ran."""
+        a warm start, then the global search (or bracket loops); with what the coarse screen found, when it ran.
+
+        ``strokes``: the second search of a solve whose first failed: the screen tries every
+        loop run several times per cycle too (:func:`gaitopt._guesses.ranked_loops`), with no
+        given gait or warm start first.
+        """
         pb, tr = self.problem, stage.transcription
         p = tr.parameters(g_c)
         attempts: list[_Attempt] = []
         screen = None
-        if initial_guess is not None:
+        if strokes and not refining:
+            pass  # the given gait or warm start already failed in the first search
+        elif initial_guess is not None:
             if refining:
                 x0 = stage.guess_from_gait(initial_guess, solve_poses=True)
                 barriers = [(stage.solver, "refined mesh, default barrier"), (stage.refine_solver, "refined mesh")]
@@ -687,9 +709,9 @@ class Planner:
             count = 1  # the given or warm start failed: fall back on a loop from the brackets
         if count > 0 and self.options.search is not Search.NONE and pb.needs_target:
             if self.options.search is Search.SYMMETRIC:
-                screen = _search.screen_symmetric(self._coarse_stage(), g_c, g_star)
+                screen = _search.screen_symmetric(self._coarse_stage(), g_c, g_star, strokes)
             else:
-                screen = _search.screen(self._coarse_stage(), g_c, g_star)
+                screen = _search.screen(self._coarse_stage(), g_c, g_star, strokes)
             attempts += stage.run_all([(f"{f.label} (screened)", stage.guess_from_gait(f.gait)) for f in _search.to_refine(screen[0], count)], p)
             if any(a.converged for a in attempts):
                 count = 0

@@ -68,19 +68,20 @@ def test_a_repeated_loop_is_the_same_stroke_run_m_times_and_moves_by_its_mth_pow
     assert not np.allclose(twice.vector(), stroke.vector())  # not taken for a repeat of the single stroke
 
 
-def test_only_a_target_beyond_one_stroke_gets_repeated_strokes():
+def test_repeated_strokes_come_only_when_asked_each_a_fraction_of_the_way():
     sw = models.stretching()
     pb = make_problem(sw)
     s0 = pb.nominal_start
-    near = guesses.ranked_loops(pb, s0, np.array([0.05, 0.0, 0.0]), guesses_all := 1000, strokes=True)
-    assert all(loop.folds == 1 for loop in near)
-    far = guesses.ranked_loops(pb, s0, np.array([0.8, 0.0, 0.0]), guesses_all, strokes=True)
-    repeated = [loop for loop in far if loop.folds > 1]
-    assert repeated and all(2 <= loop.folds <= guesses.MAX_STROKES for loop in repeated)
-    assert all(loop.folds == 1 for loop in guesses.ranked_loops(pb, s0, np.array([0.8, 0.0, 0.0]), guesses_all))  # without strokes=True
+    g_c = np.array([0.8, 0.0, 0.0])
+    single = guesses.ranked_loops(pb, s0, g_c, 1000)
+    both = guesses.ranked_loops(pb, s0, g_c, 1000, strokes=True)
+    assert all(loop.folds == 1 for loop in single)
+    assert [(lp.label, lp.radius) for lp in both[: len(single)]] == [(lp.label, lp.radius) for lp in single]
+    repeated = both[len(single):]
+    assert len(repeated) == len(single) and all(2 <= loop.folds <= guesses.MAX_STROKES for loop in repeated)
     phi = np.linspace(0, 2 * np.pi, 400)
-    for loop in repeated:  # each stroke smaller than the largest single loop, inside the bounds
-        assert loop.radius <= 0.45 + 1e-12
+    for loop, base in zip(repeated, single):  # the same loop, m strokes each at most the single one's size, inside the bounds
+        assert loop.label == f"{base.label}, {loop.folds} strokes" and loop.radius <= base.radius + 1e-12
         shapes = loop.shape(s0, phi)
         assert np.all(shapes >= pb.lower - 1e-12) and np.all(shapes <= pb.upper + 1e-12)
 

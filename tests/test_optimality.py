@@ -146,10 +146,10 @@ def test_symmetry_pass_makes_mirror_cells_agree(tmp_path):
 
 @pytest.mark.slow
 def test_a_target_beyond_one_stroke_is_reached_by_repeated_strokes():
-    """Stretching to (0.8, 0, 0): farther than any single loop of the screen moves. The gait
-    seeded by hand with a loop run twice per cycle (its energy an upper bound of the optimum)
-    is matched by the default planner, whose screen now tries repeated strokes; from single
-    strokes it converged to a gait that failed verification and then stopped at 300 iterations."""
+    """Stretching to (0.8, 0, 0). The gait seeded by hand with a loop run twice per cycle (its
+    energy an upper bound of the optimum) is matched by the default planner: its search from
+    single strokes fails (a gait that fails verification, then 300 iterations on N = 263), and
+    its second search, with every loop also run several times per cycle, succeeds."""
     sw = gaitopt.models.stretching()
     s0, r = np.asarray(sw.reference_shape), 0.225
     cos, sin = np.zeros((2, 3)), np.zeros((2, 3))
