@@ -209,14 +209,18 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         verb = "simulating" if problem.prescribed is not None else "planning"
         print(f"{verb} {problem.path}: {problem.description or problem.model}", flush=True)
     progress = _StartProgress(sys.stderr) if live else None
+    interrupted = False
     try:
         overrides: dict[str, Any] = {} if progress is None else {"progress": progress}
         if args.threads != 1 and problem.prescribed is None:
             overrides["threads"] = args.threads
         gait = solve_problem(problem, throw=False, **overrides)
+    except KeyboardInterrupt:
+        interrupted = True
+        raise
     finally:
         if progress is not None:
-            progress.close()
+            progress.close(interrupted=interrupted)
     written = []  # files first: a closed stdout must not lose them
     if args.json:
         gait.save(args.json)
@@ -292,15 +296,15 @@ class _StartProgress:
             line, self.width = "\r" + line.ljust(self.width), len(line)
         print(line, end=end, file=self.stream, flush=True)
 
-    def _finish(self, iteration: int, objective: float, violation: float) -> None:
-        self._write(f"  start {self.started + 1}: {iteration} IPOPT iterations, objective {objective:.6e}, "
-                    f"infeasibility {violation:.2e}", end="\n")
+    def _finish(self, iteration: int, objective: float, violation: float, interrupted: bool = False) -> None:
+        what = f"interrupted after {iteration} IPOPT iterations" if interrupted else f"{iteration} IPOPT iterations"
+        self._write(f"  start {self.started + 1}: {what}, objective {objective:.6e}, infeasibility {violation:.2e}", end="\n")
         self.started, self.last, self.width = self.started + 1, None, 0
 
-    def close(self) -> None:
-        """End the line of the last start."""
+    def close(self, interrupted: bool = False) -> None:
+        """End the line of the last start (``interrupted``: Ctrl-C stopped it before it finished)."""
         if self.last is not None:
-            self._finish(*self.last)
+            self._finish(*self.last, interrupted=interrupted)
 
 
 def _cmd_verify(args: argparse.Namespace) -> int:

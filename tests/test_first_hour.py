@@ -169,3 +169,12 @@ def test_plan_refuses_an_animation_it_cannot_write_before_planning(tmp_path, cap
     assert main(["plan", str(ROOT / "problems/purcell_forward.toml"), "--animate", str(tmp_path / "a.png")]) == 2
     err = capsys.readouterr().err
     assert "animation file must end in .gif or .mp4" in err and "a.png" in err
+
+
+def test_an_interrupted_start_is_not_reported_as_finished():
+    stream = io.StringIO()
+    progress = _StartProgress(stream)
+    for k in range(8):
+        progress(k, 1.0, 1e-3)
+    progress.close(interrupted=True)  # Ctrl-C in the middle of the start
+    assert stream.getvalue() == "  start 1: interrupted after 7 IPOPT iterations, objective 1.000000e+00, infeasibility 1.00e-03\n"
