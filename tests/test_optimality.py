@@ -147,9 +147,9 @@ def test_symmetry_pass_makes_mirror_cells_agree(tmp_path):
 @pytest.mark.slow
 def test_a_target_beyond_one_stroke_is_reached_by_repeated_strokes():
     """Stretching to (0.8, 0, 0). The gait seeded by hand with a loop run twice per cycle (its
-    energy an upper bound of the optimum) is matched by the default planner: its search from
-    single strokes fails (a gait that fails verification, then 300 iterations on N = 263), and
-    its second search, with every loop also run several times per cycle, succeeds."""
+    energy an upper bound of the optimum) is matched by the planner: its search from single
+    strokes fails (a gait that fails verification after its refinements), and its second
+    search, with every loop also run several times per cycle, succeeds."""
     sw = gaitopt.models.stretching()
     s0, r = np.asarray(sw.reference_shape), 0.225
     cos, sin = np.zeros((2, 3)), np.zeros((2, 3))
@@ -157,7 +157,7 @@ def test_a_target_beyond_one_stroke_is_reached_by_repeated_strokes():
     mean = s0 + np.array([0.0, r, 0.0])
     twice = gaitopt.simulate_gait(sw, gaitopt.Fourier(mean, cos, sin), 1.0)
     seeded = gaitopt.plan(sw, (0.8, 0.0, 0.0), initial_guess=twice)
-    g = gaitopt.plan(sw, (0.8, 0.0, 0.0))
+    g = gaitopt.plan(sw, (0.8, 0.0, 0.0), refine=2)  # with the default 3, the first search fails only after 110 s
     assert g.succeeded and g.verification.passed
     assert any("strokes" in run.label for run in g.solver.runs)
     assert g.energy <= 1.02 * seeded.energy
