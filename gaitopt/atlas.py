@@ -79,7 +79,8 @@ def figure(rows: Sequence[dict[str, Any]], *, value: str = "energy_per_distance"
         ax.set_ylabel("target y [length]")
         ax.set_title(f"{model}, C_perp/C_par = {ratio:g}, K = {cycles}, θ = {theta:g} rad", fontsize=9)
         fig.colorbar(im, ax=ax, shrink=0.8, label=value.replace("_", " "))
-    fig.suptitle("cost atlas: energy per unit distance of the energy-optimal gait to each target", fontsize=10)
+    title = "cost atlas: energy per unit distance of the energy-optimal gait to each target"
+    fig.suptitle(title if cols > 1 else title.replace(" of the", "\nof the"), fontsize=10)  # one panel is too narrow for one line
     return fig
 
 

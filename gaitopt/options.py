@@ -128,7 +128,7 @@ class SolverOptions:
         one run at a time, ``threads > 1`` is an ``InputError``. The function evaluations
         overlap; the IPOPT shipped with CasADi makes MUMPS factorisations take turns.
     search
-        The global search of a solve without a warm start (:class:`gaitopt._optimality.Search`):
+        The global search of a solve without a warm start, by name:
         ``"screen"`` (default) solves every candidate loop on a coarse mesh and refines the
         best ``starts`` distinct minima; ``"symmetric"`` adds the target's symmetric
         counterparts, solved and mapped back; ``"none"`` solves the ``starts`` best-ranked loops only.

@@ -145,3 +145,17 @@ def test_cli_sweep_and_atlas(serial, spec_file, tmp_path, capsys):
     assert main(["atlas", str(out), "--plot", str(png)]) == 0
     assert png.stat().st_size > 5000
     assert main(["sweep", str(tmp_path / "missing.toml"), "--out", str(out)]) == 2
+
+
+@pytest.mark.parametrize("panels", [1, 2])
+def test_the_atlas_title_fits_its_figure(panels):
+    from gaitopt import atlas
+
+    rows = [
+        {"model": "purcell", "drag_ratio": 2.0 + k, "cycles": 1, "theta": 0.0, "x": x, "y": y, "status": "optimal", "energy_per_distance": 1.0 + x}
+        for k in range(panels) for x in (0.01, 0.02) for y in (0.0, 0.01)
+    ]
+    fig = atlas.figure(rows)
+    fig.draw_without_rendering()
+    box = fig._suptitle.get_window_extent()  # matplotlib keeps the suptitle there
+    assert box.x0 >= 0 and box.x1 <= fig.bbox.width
