@@ -58,3 +58,17 @@ def gaits(planners):
         return cache[key]
 
     return get
+
+
+@pytest.fixture(scope="session")
+def saved(tmp_path_factory):
+    """A verified gait of the minimal problem (``hostile.BASE``), as a dictionary (its file's content); not to be mutated."""
+    from hostile import BASE
+
+    from gaitopt.problem_file import solve_problem
+
+    path = tmp_path_factory.mktemp("gait") / "p.toml"
+    path.write_text(BASE)
+    gait = solve_problem(path)
+    assert gait.succeeded
+    return gait.to_dict()

@@ -14,7 +14,6 @@ import gaitopt
 from gaitopt import errors, models
 from gaitopt.cli import main
 from gaitopt.gait import Gait, Status
-from gaitopt.problem_file import solve_problem
 
 from hostile import BASE, write
 
@@ -25,15 +24,6 @@ def cli(argv, capsys, code):
     captured = capsys.readouterr()
     assert "Traceback" not in captured.err
     return captured.out, captured.err
-
-
-@pytest.fixture(scope="module")
-def saved(tmp_path_factory):
-    path = tmp_path_factory.mktemp("gait") / "p.toml"
-    path.write_text(BASE)
-    gait = solve_problem(path)
-    assert gait.succeeded
-    return gait.to_dict()
 
 
 def test_verify_names_the_bounds_the_shapes_leave(saved, tmp_path, capsys):

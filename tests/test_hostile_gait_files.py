@@ -9,20 +9,9 @@ import pytest
 
 from gaitopt import errors, models
 from gaitopt.gait import Gait
-from gaitopt.problem_file import solve_problem
 from gaitopt.verification import verify
 
-from hostile import BASE, run_cli
-
-
-@pytest.fixture(scope="module")
-def saved(tmp_path_factory):
-    """A verified gait of the minimal problem, as a dictionary (its file's content)."""
-    path = tmp_path_factory.mktemp("gait") / "p.toml"
-    path.write_text(BASE)
-    gait = solve_problem(path)
-    assert gait.succeeded
-    return gait.to_dict()
+from hostile import run_cli
 
 
 def dump(tmp_path, data, name="g.json"):
