@@ -277,6 +277,7 @@ class Swimmer:
                         f"{name}: {nm} = {arr[i]:g} is outside the bounds "
                         f"[{self.lower[i]:g}, {self.upper[i]:g}] of model {self.name!r} "
                         "(the model is valid inside them only; the API's check_bounds=False evaluates anyway)"
+                        + degrees_hint(arr[i], self.lower[i], self.upper[i])
                     )
         return arr
 
@@ -441,6 +442,23 @@ def check_positive(name: str, value: Any) -> float:
     if not (np.isfinite(v) and v > 0):
         raise InputError(f"{name} must be a positive finite number, got {value!r}")
     return v
+
+
+def degrees_hint(value: float, lower: float, upper: float) -> str:
+    """The end of a bounds message for a shape value that is outside ``[lower, upper]`` in radians
+    but inside in degrees (the commonest slip with angles), else ``""``.
+
+    Parameters
+    ----------
+    value
+        The offending value.
+    lower, upper
+        The bounds it was checked against.
+    """
+    radians = float(np.radians(value))
+    if abs(value) > 2 * np.pi and lower <= radians <= upper:
+        return f"; if it is an angle in degrees: shape angles are in radians, and {value:g} degrees is {radians:.6g}, which is inside"
+    return ""
 
 
 def check_integer(name: str, value: Any, minimum: int, maximum: int | None = None) -> int:

@@ -29,7 +29,7 @@ import numpy as np
 from . import se2
 from ._collocation import basis
 from ._simulate import DEFAULT_ATOL, DEFAULT_RTOL, check_tolerance
-from .body import Swimmer, check_integer, check_positive, real_array
+from .body import Swimmer, check_integer, check_positive, degrees_hint, real_array
 from .errors import InputError, ShapeBoundsError
 from .limits import check_limit
 from .gait import PRESCRIBED_OBJECTIVE, Gait, Status
@@ -293,7 +293,7 @@ def simulate_gait(
             if lo < sw.lower[i] - 1e-12 or hi > sw.upper[i] + 1e-12:
                 raise ShapeBoundsError(
                     f"the gait's {var} ranges over [{lo:g}, {hi:g}], outside the model's bounds [{sw.lower[i]:g}, {sw.upper[i]:g}] "
-                    "(the API's check_bounds=False simulates it anyway)"
+                    "(the API's check_bounds=False simulates it anyway)" + degrees_hint(hi if hi > sw.upper[i] else lo, sw.lower[i], sw.upper[i])
                 )
     interpolation_error = float(np.max(np.abs(poly - dense)))
     if interpolation_error > tol:

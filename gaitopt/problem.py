@@ -44,7 +44,7 @@ from typing import Any, Literal, Sequence, Union
 import numpy as np
 
 from . import se2
-from .body import Swimmer, check_integer, check_positive, real_array
+from .body import Swimmer, check_integer, check_positive, degrees_hint, real_array
 from .errors import InputError
 from .limits import check_limit
 
@@ -179,7 +179,7 @@ def _bounds(sw: Swimmer, value: Any, default: np.ndarray, name: str) -> np.ndarr
         if not lo <= v <= hi:  # the model is valid there only (its verification checks the same bounds)
             raise InputError(
                 f"{name} of {var} = {v:g} is outside the model's bounds [{lo:g}, {hi:g}] "
-                "(planning bounds narrow the model's; widen them with the model's parameters)"
+                "(planning bounds narrow the model's; widen them with the model's parameters)" + degrees_hint(v, lo, hi)
             )
     return arr
 
@@ -352,7 +352,9 @@ def _check_inside(swimmer: Swimmer, s: np.ndarray, lo: np.ndarray, hi: np.ndarra
 
     for i, var in enumerate(swimmer.shape_names):
         if not lo[i] <= s[i] <= hi[i]:
-            raise ShapeBoundsError(f"{name}: {var} = {s[i]:g} is outside the planning bounds [{lo[i]:g}, {hi[i]:g}]")
+            raise ShapeBoundsError(
+                f"{name}: {var} = {s[i]:g} is outside the planning bounds [{lo[i]:g}, {hi[i]:g}]" + degrees_hint(s[i], lo[i], hi[i])
+            )
 
 
 def _problem_form(

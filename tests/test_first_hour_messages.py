@@ -159,3 +159,27 @@ def test_a_planning_error_survives_a_process_pool(tmp_path):
     err = errors.PlanningError(g.failure(), gait=g)
     back = pickle.loads(pickle.dumps(err))  # as a worker's exception reaches the caller
     assert isinstance(back, errors.PlanningError) and str(back) == str(err) and back.gait is None
+
+
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda sw: gaitopt.plan(sw, (0.1, 0.0, 0.0), start=(45.0, -45.0)),
+        lambda sw: gaitopt.plan(sw, (0.1, 0.0, 0.0), lower=(-100.0, -100.0)),
+        lambda sw: gaitopt.simulate_gait(sw, lambda t: (60.0 * np.sin(2 * np.pi * t), 0.0), 1.0),
+        lambda sw: sw.connection((30.0, 0.0)),
+    ],
+    ids=["start", "lower", "prescribed", "model"],
+)
+def test_a_shape_angle_given_in_degrees_is_named_as_such(call):
+    sw = models.create("purcell")
+    with pytest.raises(errors.InputError, match="in degrees: shape angles are in radians, and .* degrees is") as info:
+        call(sw)
+    assert "which is inside" in str(info.value)
+
+
+def test_a_shape_out_of_bounds_in_radians_too_gets_no_degrees_hint():
+    sw = models.create("purcell")
+    with pytest.raises(errors.ShapeBoundsError) as info:
+        gaitopt.plan(sw, (0.1, 0.0, 0.0), start=(4.0, 0.0))  # 4 rad is outside, and 4 degrees is not the slip
+    assert "degrees" not in str(info.value)
