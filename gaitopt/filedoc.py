@@ -63,13 +63,21 @@ def _table(keys: Sequence[Key]) -> list[str]:
 
 
 def _model_parameters() -> list[str]:
+    """The models' parameters and defaults; a default that follows from the others (``None`` in the
+    signature) is shown as the value the default model records, marked as derived."""
     out = ["| model | parameter | default |", "|---|---|---|"]
     for name in models.available():
+        recorded = models.create(name).parameters
         for p in inspect.signature(getattr(models, name)).parameters.values():
             if p.name == "name":
                 continue
-            default = "-" if p.default is inspect.Parameter.empty or p.default is None else repr(p.default)
-            out.append(f"| `{name}` | `{p.name}` | {default} |")
+            if p.default is None and p.name in recorded:
+                default = f"{recorded[p.name]!r} (derived from the other parameters; see `gaitopt.models.{name}`)"
+            elif p.default is inspect.Parameter.empty or p.default is None:
+                default = "-"
+            else:
+                default = repr(p.default)
+            out.append(f"| `{name}` | `{p.name}` | {_cell(default)} |")
     return out
 
 

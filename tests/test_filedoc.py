@@ -48,3 +48,11 @@ REPO_PATH = re.compile(r"(?<![\w/.-])((?:problems|docs|benchmarks|gaitopt|tests)
 def test_every_file_named_exists(where, text):
     missing = sorted({m for m in REPO_PATH.findall(text) if not (ROOT / m).exists() and "*" not in m})
     assert not missing, f"{where} names files that do not exist: {missing}"
+
+
+def test_every_model_parameter_has_a_default_on_the_page():
+    """A default that follows from the other parameters is shown as the default model's value."""
+    rows = [line for line in filedoc.problem_files_page().splitlines() if re.match(r"\| `\w+` \| `\w+` \| ", line)]
+    assert len(rows) > 20
+    assert not [r for r in rows if r.endswith("| - |")]
+    assert "| `stretching` | `gamma_range` | (0.5, 1.5) (derived" in "\n".join(rows)
