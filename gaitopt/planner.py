@@ -705,8 +705,14 @@ class Planner:
             x0, lam_x, lam_g = self._warm_point(stage, g_c)
             attempts.append(stage.run(stage.warm_solver(objective_decade(stage.last.objective)), "warm start", x0, p, lam_x, lam_g))
             count -= 1
-        if count <= 0 and not any(a.converged for a in attempts):
-            count = 1  # the given or warm start failed: fall back on a loop from the brackets
+        second_search_follows = refining and not strokes and pb.needs_target and self.options.search is not Search.NONE
+        if count <= 0 and not any(a.converged for a in attempts) and not second_search_follows:
+            # The given or warm start failed: fall back on a loop from the brackets. Not when a
+            # re-solve on a refined mesh failed and the search with repeated strokes follows
+            # (solve): a fresh loop on the fine mesh is slow and rarely converges where the
+            # resampled gait did not (measured: stretching to (0.8, 0, 0), 47 s on 263 intervals
+            # for two runs stopped at their iteration limit, before the second search verified).
+            count = 1
         if count > 0 and self.options.search is not Search.NONE and pb.needs_target:
             if self.options.search is Search.SYMMETRIC:
                 screen = _search.screen_symmetric(self._coarse_stage(), g_c, g_star, strokes)

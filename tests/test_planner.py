@@ -379,3 +379,22 @@ def test_invalid_targets(target, planners):
         planners("purcell", 1).solve(target)
 
 
+
+
+@pytest.mark.parametrize(
+    "options, strokes, falls_back",
+    [({}, False, False), ({}, True, True), ({"search": "none"}, False, True)],
+    ids=["second-search-follows", "in-the-second-search", "no-global-search"],
+)
+def test_a_failed_re_solve_on_a_refined_mesh_falls_back_on_loops_only_when_nothing_follows(options, strokes, falls_back):
+    """A re-solve from a failed gait on a refined mesh that does not converge ends the
+    refinement when the search with repeated strokes follows (no fresh loop on the fine mesh);
+    in that second search itself, or without a global search, a loop is still the last resort."""
+    sw = models.stretching()
+    target = np.array([0.05, 0.0, 0.0])
+    good = plan(sw, tuple(target))
+    planner = Planner(sw, solver_options={"max_iter": 1}, **options)  # nothing converges in one iteration
+    attempts, _ = planner._attempts(planner._base, target, target, 1, good, refining=True, strokes=strokes)
+    assert not any(a.converged for a in attempts)
+    refined = [a for a in attempts if a.label.startswith("refined mesh")]
+    assert refined and (len(attempts) > len(refined)) == falls_back
