@@ -19,7 +19,7 @@ from .body import Swimmer, frozen_array
 from ._collocation import basis
 from ._optimality import OptimalityEvidence
 from .errors import InputError
-from .options import DEFAULT_ENERGY_TOLERANCE
+from .options import DEFAULT_ENERGY_TOLERANCE, DEFAULT_TOLERANCE
 from .problem import TARGET_FREE_OBJECTIVES
 
 FORMAT = "gaitopt.gait/2"
@@ -70,7 +70,11 @@ class Verification:
     energy
         Dissipated energy over the K cycles, recomputed by quadrature along the integration.
     energy_error
-        Relative difference from the collocation energy.
+        Difference from the collocation energy, relative to the larger of that energy and
+        what the integrator resolves (its ``atol`` per unit time of each interval, summed:
+        ``atol K sum_k 1 / (h_k T)`` over ``energy_tolerance``), so that a gait that
+        dissipates nothing (it does not move, or moves only along directions that dissipate
+        nothing) is not failed on the noise of two near-zero numbers.
     collocation_error
         Distance between the integrated and the collocation cycle displacement.
     integrator
@@ -379,15 +383,25 @@ class Gait:
         return float(np.hypot(*self.cycle_displacement[:2]) / self.duration)
 
     def efficiency(self, direction: Any = None) -> float:
-        """``d / sqrt(E T)`` of one cycle, ``d = w . g_c`` for weights ``w`` on ``(x, y, theta)`` or ``|(x, y)|``.
+        """``d / sqrt(E T)`` of one cycle, ``d = w . g_c / |w|`` for weights ``w`` on ``(x, y, theta)`` or ``|(x, y)|``.
 
         For a loop run at constant power: the displacement per unit metric length of the loop.
+        The weights are normalised, so ``(10, 0, 0)`` gives the efficiency of ``(1, 0, 0)``.
+        A displacement within the verification tolerance of 0 (the gait's pose is known no
+        better) has efficiency 0, whatever its energy (e.g. a gait that does not move, or
+        moves only along directions that dissipate nothing); a displacement beyond it with
+        no energy has efficiency ``inf`` (signed).
 
         Parameters
         ----------
         direction
             The weights ``w``; ``None`` for the gait's own :attr:`direction`, or ``|(x, y)|``
             when it has none.
+
+        Raises
+        ------
+        InputError
+            Weights that are not 3 finite numbers, or all zero.
         """
         w = self.direction if direction is None else direction
         g = self.cycle_displacement
@@ -395,11 +409,14 @@ class Gait:
             d = float(np.hypot(g[0], g[1]))
         else:
             w = np.asarray(w, dtype=float).reshape(-1)
-            if w.shape != (3,) or not np.all(np.isfinite(w)):
-                raise InputError(f"direction must be 3 finite weights on (x, y, theta), got {direction!r}")
-            d = float(w @ g)
+            if w.shape != (3,) or not np.all(np.isfinite(w)) or not np.any(w != 0):
+                raise InputError(f"direction must be 3 finite weights on (x, y, theta), not all zero, got {direction!r}")
+            d = float(w @ g) / float(np.linalg.norm(w))
+        tolerance = self.verification.tolerance if self.verification is not None else DEFAULT_TOLERANCE
+        if abs(d) <= tolerance:
+            return 0.0
         e = self.energy_per_cycle
-        return d / float(np.sqrt(e * self.duration)) if e > 0 else float("nan")
+        return d / float(np.sqrt(e * self.duration)) if e > 0 else float(np.copysign(np.inf, d))
 
     @property
     def succeeded(self) -> bool:
@@ -833,4 +850,6 @@ def _form_fields(data: Mapping[str, Any], n: int) -> dict[str, Any]:
         raise InputError(f"gait key 'periodic' must be true or false, got {periodic!r}")
     end_shape = None if data.get("end_shape") is None else _array(data, "end_shape", (n,))
     direction = None if data.get("direction") is None else _array(data, "direction", (3,))
+    if direction is not None and not np.any(direction != 0):
+        raise InputError("gait file: direction must not be all zero (the weights on (x, y, theta) of its displacement objective)")
     return {"periodic": periodic, "end_shape": end_shape, "direction": direction}

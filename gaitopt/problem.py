@@ -10,8 +10,9 @@ Problem forms (the objective and what the gait must reach):
 
 * ``"energy"``, ``"effort"``, ``"time"``: the cheapest gait to a given target pose;
 * ``"displacement"``: the largest displacement ``d`` per cycle, with ``d = w . g_c``
-  (``w`` the ``direction`` weights on ``(x, y, theta)``, ``g_c`` the pose after one cycle
-  in the start frame) or ``d = |(x, y)|`` when ``direction`` is ``None``; no target.
+  (``w`` the ``direction`` weights on ``(x, y, theta)``, normalised to ``|w| = 1``, ``g_c``
+  the pose after one cycle in the start frame) or ``d = |(x, y)|`` when ``direction`` is
+  ``None``; no target.
   ``transverse="zero"`` pins the components of ``g_c`` with zero weight to 0;
 * ``"efficiency"``: the largest ``d / sqrt(E T)`` (``E`` the energy per cycle): for a
   loop run at constant power, the displacement per unit metric length of the loop;
@@ -104,7 +105,7 @@ class PlanningProblem:
     regularization, regularization_weight
         What is added to the energy along those null directions, and its weight.
     direction
-        Weights ``w`` on ``(x, y, theta)`` of the maximised displacement; ``None`` for ``|(x, y)|``.
+        Unit weights ``w`` on ``(x, y, theta)`` of the maximised displacement; ``None`` for ``|(x, y)|``.
     transverse
         ``"zero"`` pins the components of the displacement outside ``direction`` to 0.
     max_energy
@@ -237,8 +238,9 @@ def make_problem(
         along the null directions of ``M(s0)`` to the energy; a number sets that weight;
         ``0`` adds nothing and then requires a rate bound on every null direction.
     direction
-        Weights ``w`` on ``(x, y, theta)`` of the displacement to maximise (not all zero);
-        ``None`` for the distance ``|(x, y)|``. Displacement objectives only.
+        Weights ``w`` on ``(x, y, theta)`` of the displacement to maximise (not all zero),
+        normalised to ``|w| = 1`` (so ``(10, 0, 0)`` is ``(1, 0, 0)``); ``None`` for the
+        distance ``|(x, y)|``. Displacement objectives only.
     transverse
         ``"free"`` or ``"zero"`` (pin the components of the displacement outside ``direction``).
     max_energy
@@ -384,9 +386,15 @@ def _problem_form(
             raise InputError(f"direction must be 3 finite weights on (x, y, theta) or None, got {direction!r}")
         if not np.any(w != 0):
             raise InputError("direction must not be all zero: give the weights on (x, y, theta) of the displacement to maximise")
+        w = w / np.linalg.norm(w)  # unit weights: d (and the efficiency) do not scale with them
         w.setflags(write=False)
     if transverse == "zero" and not target_free:
         raise InputError(f"transverse='zero' is for the displacement and efficiency objectives, not {objective!r} (its target fixes every component)")
+    if transverse == "zero" and w is not None and np.all(w != 0):
+        raise InputError(
+            f"transverse='zero' pins the components of the displacement that direction does not weight, and direction "
+            f"{tuple(float(v) for v in direction)} weights all three: give some a zero weight, or leave transverse 'free'"
+        )
     budget = None
     if max_energy is not None:
         if objective != "displacement":

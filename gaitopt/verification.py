@@ -189,7 +189,9 @@ def verify_polynomials(
     closure = 0.0 if end is None else float(np.linalg.norm(state[:n] - end))
     collocation_end = node_poses[-1].T @ basis(degree, scheme).D  # g(T) of the collocation polynomials
     coll = float(np.linalg.norm(first_cycle_end - collocation_end))
-    e_err = abs(integrated_energy - energy) / max(abs(energy), 1e-300)
+    # relative to the energy, or to what the quadrature resolves where it dissipates (nearly) nothing
+    resolved = float(atol) * cycles * float(np.sum(1.0 / h_T)) / energy_tolerance
+    e_err = abs(integrated_energy - energy) / max(abs(energy), resolved, 1e-300)
     # the shape polynomials against the model's bounds, not through the NLP's bound rows (a
     # free stroke's end was once left unbounded)
     dense = np.einsum("mj,kjn->kmn", basis(degree, scheme).values(np.linspace(0.0, 1.0, _BOUND_SAMPLES)), node_shapes)

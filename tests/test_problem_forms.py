@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from test_transcription import assert_derivatives_match
 
-from gaitopt import Gait, Planner, Status, errors, models, plan
+from gaitopt import Fourier, Gait, Planner, Status, errors, models, plan, simulate_gait
 from gaitopt.problem import EndCondition, make_problem
 from gaitopt._transcription import Transcription
 
@@ -56,6 +56,7 @@ def test_derivatives_of_the_new_forms_match_automatic_differentiation(name, opti
         ({"periodic": False, "end": "middle"}, "'free', 'start' or a shape"),
         ({"periodic": "no"}, "True or False"),
         ({"objective": "displacement", "max_energy": -1.0}, "max_energy"),
+        ({"objective": "displacement", "max_rate": 1.0, "direction": (1, 1, 1), "transverse": "zero"}, "weights all three"),
     ],
 )
 def test_wrong_combinations_get_one_clear_error(options, words):
@@ -377,3 +378,32 @@ def test_gait_files_check_the_problem_form_keys():
         Gait.from_dict({**data, "periodic": "yes"})
     with pytest.raises(errors.InputError, match="direction"):
         Gait.from_dict({**data, "direction": [1.0, 0.0]})
+    with pytest.raises(errors.InputError, match="direction must not be all zero"):
+        Gait.from_dict({**data, "direction": [0.0, 0.0, 0.0]})
+
+
+def test_direction_weights_are_normalised_so_the_efficiency_does_not_scale_with_them(purcell_efficiency):
+    g = purcell_efficiency
+    assert g.efficiency((10.0, 0.0, 0.0)) == pytest.approx(g.efficiency((1.0, 0.0, 0.0)), rel=1e-12)
+    d = g.cycle_displacement
+    assert g.efficiency((1.0, 1.0, 0.0)) == pytest.approx((d[0] + d[1]) / np.sqrt(2) / np.sqrt(g.energy_per_cycle * g.duration))
+    np.testing.assert_allclose(make_problem(models.purcell(), objective="efficiency", direction=(10.0, 0.0, 0.0)).direction, FORWARD)
+    with pytest.raises(errors.InputError, match="not all zero"):
+        g.efficiency((0.0, 0.0, 0.0))
+
+
+@pytest.mark.parametrize(
+    "name, source",
+    [
+        ("purcell", np.array([[0.1, 0.2]] * 3)),  # the swimmer does not move
+        ("growing", Fourier([np.pi / 4, 1.0, 1.0], [[0.0, 0.3, 0.0]], [[0.0, 0.0, 0.3]])),  # b only: no dissipation, no motion
+    ],
+    ids=["motionless", "null-directions-only"],
+)
+def test_a_gait_that_dissipates_nothing_verifies_and_has_no_efficiency(name, source):
+    """Its energy and displacement are noise (1e-25, 1e-13): the energy check is relative to what
+    the integrator resolves, and a displacement within the tolerance has efficiency 0 (it read 0.35)."""
+    g = simulate_gait(models.create(name), source, 1.0)
+    assert g.energy_per_cycle < 1e-20 and np.abs(g.cycle_displacement).max() < 1e-10
+    assert g.verification.passed and g.status is Status.PRESCRIBED
+    assert g.efficiency() == 0.0 and g.efficiency(FORWARD) == 0.0
