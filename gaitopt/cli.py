@@ -309,14 +309,27 @@ class _StartProgress:
 
 def _cmd_verify(args: argparse.Namespace) -> int:
     from .gait import Gait
-    from .verification import verify
+    from .verification import DEFAULT_ATOL, DEFAULT_RTOL, DEFAULT_TOLERANCE, verify
 
     radius = None if args.radius is None else parse_number(args.radius, name="--radius")
     if (args.flow == "stokes") != (radius is not None):  # verify() would name its keywords, not these flags
         raise InputError("--flow stokes needs --radius R (the filament radius, in model length units)" if radius is None
                          else "--radius applies only to --flow stokes")
     gait = Gait.load(args.gait)
-    v = verify(gait, tolerance=args.tolerance, flow=args.flow, radius=radius)
+    # by default the tolerances the gait was verified with when it was made (its record), so a
+    # prescribed gait simulated with tighter ones is checked as it was
+    saved = gait.verification
+    chosen = {
+        "rtol": args.rtol if args.rtol is not None else saved.rtol if saved is not None else DEFAULT_RTOL,
+        "atol": args.atol if args.atol is not None else saved.atol if saved is not None else DEFAULT_ATOL,
+        "tolerance": args.tolerance if args.tolerance is not None else saved.tolerance if saved is not None else DEFAULT_TOLERANCE,
+    }
+    if args.flow == "stokes":  # the Stokes comparison has its own discretisation and no pass/fail tolerance
+        given = [f"--{k}" for k in ("rtol", "atol", "tolerance") if getattr(args, k) is not None]
+        if given:
+            raise InputError(f"{', '.join(given)} applies only to --flow rft (the Stokes comparison reports its own discretisation errors)")
+        chosen = {}
+    v = verify(gait, flow=args.flow, radius=radius, **chosen)
     print(f"{gait.title()}, {gait.cycles} cycle(s)")
     if isinstance(v, FlowComparison):
         print(v.summary())
@@ -447,7 +460,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("verify", help="re-integrate a saved gait and report its errors", epilog=EPILOG_VERIFY, formatter_class=raw)
     p.add_argument("gait", help="gait JSON written by gaitopt plan --json or Gait.save")
-    p.add_argument("--tolerance", type=float, default=1e-6, help="largest accepted error (default 1e-6)")
+    p.add_argument("--tolerance", type=float, help="largest accepted error (default: the gait's own, from its file, else 1e-6)")
+    p.add_argument("--rtol", type=float, help="relative tolerance of the CVODES integration (default: the gait's own, else 1e-10)")
+    p.add_argument("--atol", type=float, help="absolute tolerance of the CVODES integration (default: the gait's own, else 1e-12)")
     p.add_argument("--flow", choices=[f.value for f in Flow], default=Flow.RFT.value,
                    help="rft: re-integrate the planner's model (default); stokes: re-simulate in 3-D Stokes flow and compare")
     p.add_argument("--radius", metavar="R", help="filament radius for --flow stokes (model length units)")

@@ -183,3 +183,18 @@ def test_a_shape_out_of_bounds_in_radians_too_gets_no_degrees_hint():
     with pytest.raises(errors.ShapeBoundsError) as info:
         gaitopt.plan(sw, (0.1, 0.0, 0.0), start=(4.0, 0.0))  # 4 rad is outside, and 4 degrees is not the slip
     assert "degrees" not in str(info.value)
+
+
+def test_verify_uses_the_tolerances_the_gait_was_verified_with(tmp_path, capsys):
+    """A prescribed gait simulated with tight tolerances (1000 cycles need them) passed, then
+    failed `gaitopt verify`, which integrated with the defaults; now the file's own are the default."""
+    sw = models.purcell()
+    gait = gaitopt.simulate_gait(sw, gaitopt.Fourier([0.0, 0.0], [[0.5, 0.0]], [[0.0, 0.5]]), 1.0, rtol=1e-12, atol=1e-14)
+    path = tmp_path / "tight.json"
+    gait.save(path)
+    out, _ = cli(["verify", path], capsys, 0)
+    assert "rtol=1e-12, atol=1e-14" in out and "PASSED at tolerance 1e-06" in out
+    out, _ = cli(["verify", path, "--rtol", "1e-9", "--atol", "1e-11", "--tolerance", "1e-5"], capsys, 0)
+    assert "rtol=1e-09, atol=1e-11" in out and "PASSED at tolerance 1e-05" in out
+    _, err = cli(["verify", path, "--flow", "stokes", "--radius", "0.02", "--atol", "1e-9"], capsys, 2)
+    assert "--atol applies only to --flow rft" in err
