@@ -92,6 +92,7 @@ DEFAULT_DEGREE = 3
 DEFAULT_POINTS_PER_BLOB = 1.0
 DEFAULT_STEPS = 2  # RK4 steps per interval of the gait's mesh
 MAX_SLENDERNESS = 0.1
+MIN_SLENDERNESS = 1e-3  # thinner: minutes per re-simulation at O(1 / slenderness^2) (module docstring), and memory to match
 _RATIO_RANGE = (0.5, 8.0)
 _CHUNK = 24  # kernel rows per block
 _MIN_ASPECT = 5.0  # segment length / radius below which the summary warns
@@ -196,7 +197,7 @@ class StokesModel:
         The RFT swimmer whose segments define the body.
     radius
         Filament radius ``a`` (same length unit as the model); slenderness
-        ``a / swimmer.length_scale`` must lie in (0, 0.1].
+        ``a / swimmer.length_scale`` must lie in [1e-3, 0.1] (``MIN_SLENDERNESS``, ``MAX_SLENDERNESS``).
     degree
         Polynomial degree of the force density on every segment.
     points_per_blob
@@ -222,10 +223,16 @@ class StokesModel:
     ) -> None:
         a = check_positive("radius", radius)
         slender = a / swimmer.length_scale
+        accepted = f"accepted: {MIN_SLENDERNESS * swimmer.length_scale:g} <= radius <= {MAX_SLENDERNESS * swimmer.length_scale:g}"
         if slender > MAX_SLENDERNESS:
             raise InputError(
                 f"radius {a:g} is too thick for a slender body of length {swimmer.length_scale:g}: slenderness "
-                f"{slender:g} > {MAX_SLENDERNESS:g}; accepted: 0 < radius <= {MAX_SLENDERNESS * swimmer.length_scale:g}"
+                f"{slender:g} > {MAX_SLENDERNESS:g}; {accepted}"
+            )
+        if slender < MIN_SLENDERNESS:
+            raise InputError(
+                f"radius {a:g} is too thin for this quadrature: slenderness {slender:g} < {MIN_SLENDERNESS:g} would take "
+                f"more than minutes and gigabytes per re-simulation (the cost grows like 1 / slenderness^2); {accepted}"
             )
         if isinstance(degree, bool) or not isinstance(degree, (int, np.integer)) or not 0 <= degree <= 32:
             raise InputError(f"degree must be an integer in 0..32, got {degree!r}")

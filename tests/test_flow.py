@@ -220,6 +220,9 @@ def test_verify_dispatches_on_flow_and_validates():
     for bad in (-1.0, 0.0, float("nan"), 0.5):
         with pytest.raises(InputError, match="radius"):
             gaitopt.verify(gait, flow="stokes", radius=bad)
+    # a filament so thin that the quadrature would need gigabytes is refused at once (it hung)
+    with pytest.raises(InputError, match=r"too thin .* accepted: 0\.002 <= radius <= 0\.2"):
+        gaitopt.verify(gait, flow="stokes", radius=1e-9)
 
 
 def test_cli_verify_stokes(tmp_path, capsys):
