@@ -457,7 +457,7 @@ def degrees_hint(value: float, lower: float, upper: float) -> str:
     """
     radians = float(np.radians(value))
     if abs(value) > 2 * np.pi and lower <= radians <= upper:
-        return f"; if it is an angle in degrees: shape angles are in radians, and {value:g} degrees is {radians:.6g}, which is inside"
+        return f"; if that is in degrees: angles are in radians, and {value:g} degrees is {radians:.6g}, which is inside"
     return ""
 
 

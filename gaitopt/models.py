@@ -15,7 +15,7 @@ from typing import Any, Callable, Sequence
 import casadi as ca
 import numpy as np
 
-from .body import Segment, Swimmer, check_integer, check_positive
+from .body import Segment, Swimmer, check_integer, check_positive, degrees_hint
 from .errors import InputError, UnknownNameError
 
 SIGMA_RANGE = (pi / 12, 11 * pi / 12)
@@ -33,6 +33,28 @@ def _range(name: str, value: Sequence[float]) -> tuple[float, float]:
     if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
         raise InputError(f"{name} must satisfy lower < upper, got {value!r}")
     return lo, hi
+
+
+def _sigma_range(value: Sequence[float]) -> tuple[float, float]:
+    """Bounds of the half-angle between two links, inside (0, pi): at 0 or pi the links lie on each other."""
+    lo, hi = _range("sigma_range", value)
+    for v in (lo, hi):
+        if not 0.0 < v < pi:
+            raise InputError(
+                f"sigma_range = {value!r}: the half-angle between the links must lie in (0, pi) rad, got {v:g} "
+                "(beyond, the links lie on or cross each other)" + degrees_hint(v, 0.0, pi)
+            )
+    return lo, hi
+
+
+def _joint_limit(value: float) -> float:
+    """A joint-angle bound in (0, pi]: beyond pi a link folds through its neighbour."""
+    lim = check_positive("joint_limit", value)
+    if lim > pi:
+        raise InputError(
+            f"joint_limit must lie in (0, pi] rad (beyond pi a link folds through its neighbour), got {lim:g}" + degrees_hint(lim, 0.0, pi)
+        )
+    return lim
 
 
 def _two_link_mirror(n: int, flip: Sequence[int] = (), offset: Sequence[float] | None = None, swap: tuple[int, int] | None = None):
@@ -72,7 +94,7 @@ def stretching(
         Bounds of ``gamma_plus`` and ``gamma_minus``; default ``(0.5 L, 1.5 L)``.
     """
     L = check_positive("length", length)
-    sig = _range("sigma_range", sigma_range)
+    sig = _sigma_range(sigma_range)
     gam = _range("gamma_range", gamma_range if gamma_range is not None else (0.5 * L, 1.5 * L))
     if gam[0] <= 0:
         raise InputError(f"gamma_range must be positive (a link length), got {gamma_range!r}")
@@ -138,7 +160,7 @@ def sliding(
     rate = check_positive("slide_rate", slide_rate if slide_rate is not None else 4.0 * L)
     if b >= L / 2:
         raise InputError(f"beta must be < length/2 = {L / 2:g}, got {b:g}")
-    sig = _range("sigma_range", sigma_range)
+    sig = _sigma_range(sigma_range)
 
     def segments(s: ca.SX, eta: ca.SX) -> list[Segment]:
         sigma, a = s[0], s[1]
@@ -199,7 +221,7 @@ def growing(
     lo = check_positive("min_length", min_length if min_length is not None else 0.1 * L)
     hi = check_positive("max_length", max_length if max_length is not None else 2.0 * L)
     rate = check_positive("growth_rate", growth_rate)
-    sig = _range("sigma_range", sigma_range)
+    sig = _sigma_range(sigma_range)
 
     def segments(s: ca.SX, eta: ca.SX) -> list[Segment]:
         sigma, bp, bm = s[0], s[1], s[2]
@@ -256,7 +278,7 @@ def telescopic(
     ext = _range("extension_range", extension_range if extension_range is not None else (0.1 * L, 1.5 * L))
     if ext[0] <= 0:
         raise InputError(f"extension_range must be positive (exposed lengths), got {extension_range!r}")
-    sig = _range("sigma_range", sigma_range)
+    sig = _sigma_range(sigma_range)
 
     def segments(s: ca.SX, eta: ca.SX) -> list[Segment]:
         sigma, ap, am = s[0], s[1], s[2]
@@ -300,7 +322,7 @@ def scallop(
         Bounds ``(lower, upper)`` of the half-angle ``sigma`` between the links (rad).
     """
     L = check_positive("length", length)
-    sig = _range("sigma_range", sigma_range)
+    sig = _sigma_range(sigma_range)
 
     def segments(s: ca.SX, eta: ca.SX) -> list[Segment]:
         return [Segment(0, L, eta * _direction(s[0]), "+"), Segment(0, L, eta * _direction(-s[0]), "-")]
@@ -406,7 +428,7 @@ def _chain(
     for k, l in enumerate(lengths):
         check_positive(f"link_lengths[{k}]", l)
     f = check_integer("frame_link", (n - 1) // 2 if frame_link is None else frame_link, 0, n - 1)
-    lim = check_positive("joint_limit", joint_limit)
+    lim = _joint_limit(joint_limit)
     if reference_shape is None:
         ref = tuple(pi / 6 * (-1) ** k for k in range(n - 1))
     else:

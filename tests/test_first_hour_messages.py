@@ -173,7 +173,7 @@ def test_a_planning_error_survives_a_process_pool(tmp_path):
 )
 def test_a_shape_angle_given_in_degrees_is_named_as_such(call):
     sw = models.create("purcell")
-    with pytest.raises(errors.InputError, match="in degrees: shape angles are in radians, and .* degrees is") as info:
+    with pytest.raises(errors.InputError, match="if that is in degrees: angles are in radians, and .* degrees is") as info:
         call(sw)
     assert "which is inside" in str(info.value)
 
@@ -198,3 +198,18 @@ def test_verify_uses_the_tolerances_the_gait_was_verified_with(tmp_path, capsys)
     assert "rtol=1e-09, atol=1e-11" in out and "PASSED at tolerance 1e-05" in out
     _, err = cli(["verify", path, "--flow", "stokes", "--radius", "0.02", "--atol", "1e-9"], capsys, 2)
     assert "--atol applies only to --flow rft" in err
+
+
+@pytest.mark.parametrize(
+    "make, words",
+    [
+        (lambda: models.purcell(joint_limit=120.0), r"joint_limit must lie in \(0, pi\] rad .* 120 degrees is 2\.0944"),
+        (lambda: models.nlink(joint_limit=3.5), r"joint_limit must lie in \(0, pi\] rad"),
+        (lambda: models.stretching(sigma_range=(15.0, 165.0)), r"sigma_range = .* must lie in \(0, pi\) rad, got 15 .* 15 degrees is 0\.261799"),
+        (lambda: models.telescopic(sigma_range=(-3.0, 10.0)), r"must lie in \(0, pi\) rad, got -3 \(beyond, the links lie on or cross"),
+    ],
+)
+def test_model_angles_beyond_their_geometry_are_refused_with_a_degrees_hint(make, words):
+    """joint_limit = 120 planned a Purcell swimmer with joints of +-120 rad; sigma_range [-3, 10] let links cross."""
+    with pytest.raises(errors.InputError, match=words):
+        make()
