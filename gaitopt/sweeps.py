@@ -51,6 +51,7 @@ import numpy as np
 from .body import check_integer
 from .errors import GaitoptError, InputError, ResultsFileError
 from .limits import MAX_AXIS_VALUES, MAX_CYCLES, MAX_TASKS, check_model_scales
+from .problem import TARGET_FREE_OBJECTIVES
 from .problem_file import TOP, Key, file_error, file_variables, number_in_file
 
 DEFAULT_CHUNK = 8
@@ -203,6 +204,12 @@ def load_sweep(path: str | Path) -> SweepSpec:
     compile_ = disc.pop("compile", "auto")  # sweeps solve each planner many times: compile where possible
     if compile_ not in (True, False, "auto"):
         raise file_error(p, f"discretisation.compile must be true, false or \"auto\", got {compile_!r}")
+    objective = (data.get("gait") or {}).get("objective")
+    if objective in TARGET_FREE_OBJECTIVES:
+        raise file_error(
+            p, f"a sweep plans to the targets of its [axes]: objective {objective!r} takes no target, so it cannot be swept "
+            "(gaitopt plan solves one such problem file)"
+        )
     # Everything else is a problem file: validate it as one (target fixed to the first grid point).
     problem_doc = {k: v for k, v in data.items() if k not in ("axes",)}
     problem_doc["discretisation"] = disc

@@ -103,6 +103,15 @@ def test_a_sweep_refuses_a_prescribed_gait_by_name(tmp_path, capsys):
     assert "a [prescribed] gait cannot be swept" in err
 
 
+@pytest.mark.parametrize("objective", ["displacement", "efficiency"])
+def test_a_sweep_refuses_a_target_free_objective_by_name(tmp_path, capsys, objective):
+    """It said the file had a [target] to remove, which it did not have."""
+    text = f'model = "purcell"\n[axes]\ndrag_ratio = [1.5, 2.0]\n[gait]\nobjective = "{objective}"\nmax_rate = 2.0\ndirection = {{ x = 1.0 }}\n'
+    path = write(tmp_path, text, "s.toml")
+    _, err = cli(["sweep", path, "--out", tmp_path / "s.jsonl"], capsys, 2)
+    assert f"objective '{objective}' takes no target, so it cannot be swept" in err and "remove it" not in err
+
+
 def test_cli_messages_checked_before_printing(capsys):
     assert main(["brackets", "purcell", "--depth", "0"]) == 2
     captured = capsys.readouterr()
