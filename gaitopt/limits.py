@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from .body import check_positive
 from .errors import InputError
 
 MAX_FILE_BYTES = 1_000_000  # a problem or sweep file (TOML)
@@ -28,6 +29,9 @@ MAX_TASKS = 100_000  # tasks of one sweep
 # matrix overflows or loses every digit (e.g. length = 1e200).
 MIN_SCALE, MAX_SCALE = 1e-6, 1e6
 MAX_DRAG_RATIO = 1e3
+# A cycle duration T lies in [MIN_DURATION, MAX_DURATION] (model time units): the energy
+# scales like 1 / T, and far outside (T = 1e300) the NLP's numbers leave double precision.
+MIN_DURATION, MAX_DURATION = 1e-6, 1e6
 SCALE_PARAMETERS = ("c_par", "c_perp", "length", "min_length", "max_length", "link_lengths")
 
 LIMITS = {
@@ -61,6 +65,27 @@ def check_limit(name: str, value: Any, where: str | None = None) -> None:
     limit = LIMITS[name]
     if isinstance(value, int) and not isinstance(value, bool) and value > limit:
         raise InputError(f"{where or name} = {value} is above the limit {limit} (gaitopt.limits)")
+
+
+def check_duration(name: str, value: Any) -> float:
+    """A cycle duration as a float in ``[MIN_DURATION, MAX_DURATION]``, or :class:`InputError`.
+
+    Parameters
+    ----------
+    name
+        How the message names the duration.
+    value
+        The duration (a positive finite number).
+
+    Raises
+    ------
+    InputError
+        Not a positive finite number, or outside the range; the message names it.
+    """
+    T = check_positive(name, value)
+    if not MIN_DURATION <= T <= MAX_DURATION:
+        raise InputError(f"{name} = {T:g} is outside [{MIN_DURATION:g}, {MAX_DURATION:g}] (gaitopt.limits)")
+    return T
 
 
 def read_limited(path: Any, limit: int, kind: str) -> bytes:

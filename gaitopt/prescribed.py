@@ -31,7 +31,7 @@ from ._collocation import basis
 from ._simulate import DEFAULT_ATOL, DEFAULT_RTOL, check_tolerance
 from .body import Swimmer, check_integer, check_positive, degrees_hint, real_array
 from .errors import InputError, ShapeBoundsError
-from .limits import check_limit
+from .limits import check_duration, check_limit
 from .gait import PRESCRIBED_OBJECTIVE, Gait, Status
 from .options import DEFAULT_TOLERANCE, MAX_DEGREE
 from .verification import _interval_integrator, verify
@@ -197,7 +197,7 @@ def validate_shapes(swimmer: Swimmer, shapes: ShapeSource, duration: float, peri
     InputError
         As :func:`simulate_gait` would, for the shape source.
     """
-    _shape_function(swimmer, shapes, check_positive("duration", duration), bool(periodic))
+    _shape_function(swimmer, shapes, check_duration("duration", duration), bool(periodic))
 
 
 def simulate_gait(
@@ -256,7 +256,7 @@ def simulate_gait(
     """
     if not isinstance(swimmer, Swimmer):
         raise InputError(f"swimmer must be a gaitopt Swimmer, got {type(swimmer).__name__}")
-    T = check_positive("duration", duration)
+    T = check_duration("duration", duration)
     tol = check_positive("shape_tolerance", shape_tolerance)
     rtol, atol = check_tolerance("rtol", rtol), check_tolerance("atol", atol)  # before the integrator sees them
     check_positive("verify_tolerance", verify_tolerance)

@@ -47,7 +47,7 @@ import numpy as np
 from . import se2
 from .body import Swimmer, check_integer, check_positive, degrees_hint, real_array
 from .errors import InputError
-from .limits import check_limit
+from .limits import check_duration, check_limit
 
 Objective = Literal["energy", "effort", "time", "displacement", "efficiency"]
 OBJECTIVES: tuple[str, ...] = ("energy", "effort", "time", "displacement", "efficiency")
@@ -269,12 +269,12 @@ def make_problem(
     if isinstance(duration, (list, tuple, np.ndarray)):
         if len(duration) != 2:
             raise InputError(f"duration must be a number or a range (T_min, T_max), got {duration!r}")
-        lo_t, hi_t = check_positive("duration T_min", duration[0]), check_positive("duration T_max", duration[1])
+        lo_t, hi_t = check_duration("duration T_min", duration[0]), check_duration("duration T_max", duration[1])
         if lo_t >= hi_t:
             raise InputError(f"duration range must have T_min < T_max, got {duration!r}")
         dur: float | tuple[float, float] = (lo_t, hi_t)
     else:
-        dur = check_positive("duration", duration)
+        dur = check_duration("duration", duration)
     lo = _bounds(swimmer, lower, swimmer.lower, "lower")
     hi = _bounds(swimmer, upper, swimmer.upper, "upper")
     for i, name in enumerate(swimmer.shape_names):

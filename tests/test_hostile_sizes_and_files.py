@@ -24,6 +24,8 @@ SWEEP = 'model = "purcell"\n[axes]\nx = [0.01, 0.02]\n'
         ("discretisation", "starts = 100000\n", "discretisation.starts = 100000 is above the limit 64"),
         ("discretisation", "refine = 50\n", "discretisation.refine = 50 is above the limit 4"),
         ("discretisation", "degree = 40\n", "discretisation.degree = 40 is above the limit 9"),
+        ("gait", "duration = 1e-9\n", "duration = 1e-09 is outside"),  # 1e300 took 43 s of IPOPT, then printed noise
+        ("gait", "duration = [1e-300, 1.0]\n", "duration T_min = 1e-300 is outside"),
     ],
 )
 def test_problem_sizes_are_limited(tmp_path, capsys, table, line, message):
