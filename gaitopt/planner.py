@@ -877,7 +877,9 @@ def _checked_target(pb: PlanningProblem, target: Sequence[float] | None) -> np.n
     if pb.needs_target:
         if target is None:
             raise InputError(f"objective={pb.objective!r} needs a target pose (x, y, theta)")
-        return validate_target(target)
+        g = validate_target(target)
+        cycle_displacement(g, pb.cycles)  # a turn by a multiple of 2 pi while translating: no cycle reaches it
+        return g
     if target is not None:
         raise InputError(f"objective={pb.objective!r} maximises a displacement and takes no target; got target={target!r} (pass None)")
     return None

@@ -462,6 +462,6 @@ def cycle_displacement(target: np.ndarray, cycles: int) -> np.ndarray:
         return np.asarray(se2.power(target, 1.0 / cycles), dtype=float)
     except ValueError:
         raise InputError(
-            f"target {tuple(target)} turns by a non-zero multiple of 2 pi while translating: "
+            f"target {tuple(float(v) for v in target)} turns by a non-zero multiple of 2 pi while translating: "
             "no repeated cycle reaches it; change theta slightly"
         ) from None

@@ -78,7 +78,7 @@ from .options import Discretisation, SolverOptions
 from ._arithmetic import CONSTANTS, parse_number
 from ._simulate import DEFAULT_ATOL, DEFAULT_RTOL
 from .planner import Planner
-from .problem import TARGET_FREE_OBJECTIVES, check_objective, make_problem
+from .problem import TARGET_FREE_OBJECTIVES, check_objective, cycle_displacement, make_problem
 
 EXPECT = ("success", "uncontrollable")
 
@@ -522,9 +522,14 @@ def parse_problem(data: Mapping[str, Any], p: str) -> ProblemFile:
     # surface bad planning options now, with the file named, before anything is built (in a file
     # meant to fail as uncontrollable too: a form error is the file's, not the model's)
     try:
-        make_problem(sw, **{k: v for k, v in opts.items() if k in GAIT_KEYS})
+        problem = make_problem(sw, **{k: v for k, v in opts.items() if k in GAIT_KEYS})
     except InputError as exc:
         raise file_error(p, f"[gait]: {exc}") from None
+    if target is not None:
+        try:  # a turn by a multiple of 2 pi while translating has no cycle displacement
+            cycle_displacement(np.asarray(target, float), problem.cycles)
+        except InputError as exc:
+            raise file_error(p, f"[target]: {exc}") from None
     return ProblemFile(
         path=p,
         model=model,

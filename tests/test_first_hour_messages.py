@@ -222,3 +222,14 @@ def test_model_angles_beyond_their_geometry_are_refused_with_a_degrees_hint(make
     """joint_limit = 120 planned a Purcell swimmer with joints of +-120 rad; sigma_range [-3, 10] let links cross."""
     with pytest.raises(errors.InputError, match=words):
         make()
+
+
+def test_a_target_turning_by_two_pi_while_translating_is_refused_by_the_file_at_once(tmp_path, capsys):
+    """It was refused at solve time, without the file's name, in numpy reprs."""
+    path = write(tmp_path, 'model = "purcell"\n[target]\nx = 0.01\ntheta = "2*pi"\n[gait]\ncycles = 2\n', "p.toml")
+    with pytest.raises(errors.ProblemFileError, match=r"p.toml: \[target\]: target \(0.01, 0.0, 6.28318\d*\) turns by a non-zero multiple"):
+        gaitopt.load_problem(path)
+    _, err = cli(["plan", path, "--quiet"], capsys, 2)
+    assert "np.float64" not in err and "multiple of 2 pi" in err
+    with pytest.raises(errors.InputError, match=r"target \(0.01, 0.0, 6.28318\d*\) turns"):
+        gaitopt.plan(models.purcell(), (0.01, 0.0, 2 * math.pi), cycles=2)
