@@ -626,13 +626,18 @@ class Gait:
 
     __hash__ = None  # type: ignore[assignment]
 
+    @property
+    def has_target(self) -> bool:
+        """Whether the gait was planned to a given target; else (target-free objectives, prescribed
+        gaits) :attr:`target` is only the pose it reaches."""
+        return self.objective not in TARGET_FREE_OBJECTIVES and self.objective != PRESCRIBED_OBJECTIVE
+
     def title(self) -> str:
         """One line naming the gait: a gait (or free stroke) of its model to its target, or
         reaching a pose for the target-free objectives and prescribed gaits (no target was given)."""
         kind = "gait" if self.periodic else "free stroke"
-        aimed = self.objective not in TARGET_FREE_OBJECTIVES and self.objective != PRESCRIBED_OBJECTIVE
         pose = f"(x, y, theta) = ({', '.join(f'{c:.6g}' for c in _rounding_noise_to_zero(self.target))})"
-        return f"{kind} of {self.swimmer.name} {'to target' if aimed else 'reaching'} {pose}"
+        return f"{kind} of {self.swimmer.name} {'to target' if self.has_target else 'reaching'} {pose}"
 
     def summary(self) -> str:
         """A few lines for people: status, energy, errors, iterations and time."""

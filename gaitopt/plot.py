@@ -124,7 +124,20 @@ def draw_loop(ax: Any, points: np.ndarray, *, arrows: int = 4, color: Any = None
 
 def _title(gait: Gait) -> str:
     x, y, th = gait.target
-    return f"{gait.swimmer.name}: target (x, y, θ) = ({x:.3g}, {y:.3g}, {th:.3g} rad), K = {gait.cycles}"
+    what = "target" if gait.has_target else "reaching"  # a target-free or prescribed gait had none
+    return f"{gait.swimmer.name}: {what} (x, y, θ) = ({x:.3g}, {y:.3g}, {th:.3g} rad), K = {gait.cycles}"
+
+
+def target_label(gait: Gait) -> str:
+    """The legend entry of the pose a gait's plot marks: ``"target"``, or ``"reached"`` for a
+    gait planned to no target (target-free objectives, prescribed gaits).
+
+    Parameters
+    ----------
+    gait
+        The gait plotted.
+    """
+    return "target" if gait.has_target else "reached"
 
 
 def _dense(gait: Gait) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -157,6 +170,7 @@ def draw_trajectory(
     bodies: int = 6,
     marks: np.ndarray | None = None,
     target: Sequence[float] | None = None,
+    target_label: str = "target",
     marks_label: str = "cycle ends",
     times: np.ndarray | None = None,
 ) -> None:
@@ -176,6 +190,8 @@ def draw_trajectory(
         Poses to mark with squares (e.g. after each cycle), or ``None``.
     target
         The target pose, drawn as an arrow, or ``None``.
+    target_label
+        Its legend entry (``"reached"`` for a gait planned to no target).
     marks_label
         Legend label of ``marks``.
     times
@@ -210,7 +226,7 @@ def draw_trajectory(
 
     pose_arrow(poses[0], "tab:green", "start")
     if target is not None:
-        pose_arrow(target, "tab:red", "target")
+        pose_arrow(target, "tab:red", target_label)
     if marks is not None and len(marks):
         ax.plot(marks[:, 0], marks[:, 1], "s", color="tab:orange", ms=5, label=marks_label)
     ax.set_aspect("equal", adjustable="datalim")
@@ -234,7 +250,7 @@ def trajectory(gait: Gait, *, bodies: int = 6) -> Figure:
     ax = fig.add_subplot()
     _, s, _, g = _dense(gait)
     ends = gait.sample(np.arange(1, gait.cycles + 1) * gait.duration)[2]
-    draw_trajectory(ax, gait.swimmer, s, g, bodies=bodies, marks=ends, target=gait.target, times=_dense(gait)[0])
+    draw_trajectory(ax, gait.swimmer, s, g, bodies=bodies, marks=ends, target=gait.target, target_label=target_label(gait), times=_dense(gait)[0])
     ax.set_title(_title(gait), fontsize=10)
     return fig
 
@@ -392,7 +408,7 @@ def summary(gait: Gait) -> Figure:
     grid = fig.add_gridspec(len(groups) + 1, 2)
     ax = fig.add_subplot(grid[:, 0])
     ends = gait.sample(np.arange(1, gait.cycles + 1) * gait.duration)[2]
-    draw_trajectory(ax, sw, s, g, marks=ends, target=gait.target, times=t)
+    draw_trajectory(ax, sw, s, g, marks=ends, target=gait.target, target_label=target_label(gait), times=t)
     ax.set_title("trajectory (body drawn at 6 instants)", fontsize=9)
     first = None
     for row, (unit, idx) in enumerate(groups.items()):

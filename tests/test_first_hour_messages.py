@@ -233,3 +233,15 @@ def test_a_target_turning_by_two_pi_while_translating_is_refused_by_the_file_at_
     assert "np.float64" not in err and "multiple of 2 pi" in err
     with pytest.raises(errors.InputError, match=r"target \(0.01, 0.0, 6.28318\d*\) turns"):
         gaitopt.plan(models.purcell(), (0.01, 0.0, 2 * math.pi), cycles=2)
+
+
+def test_plots_of_a_gait_planned_to_no_target_do_not_call_its_pose_a_target():
+    from gaitopt import plot
+
+    g = gaitopt.simulate_gait(models.purcell(), gaitopt.Fourier([0.0, 0.0], [[0.5, 0.0]], [[0.0, 0.5]]), 1.0)
+    assert not g.has_target
+    fig = plot.trajectory(g)
+    ax = fig.axes[0]
+    assert "reaching (x, y, θ)" in ax.get_title() and "target" not in ax.get_title()
+    assert "reached" in [t.get_text() for t in ax.get_legend().get_texts()]
+    assert "reaching" in plot.summary(g).get_suptitle()
