@@ -335,7 +335,8 @@ def _cmd_verify(args: argparse.Namespace) -> int:
         print(v.summary())
         return 0
     print(f"  pose error       {v.pose_error_norm:.3e}  (dx, dy, dtheta) = ({', '.join(f'{c:.2e}' for c in v.pose_error)})")
-    print(f"  {'loop closure    ' if gait.periodic else 'end-shape error '} {v.loop_closure:.3e}")
+    closure, value = gait.closure(v, digits=3)
+    print(f"  {closure:<16} {value}")
     print(f"  energy           {v.energy:.8g} (stored {gait.energy:.8g}, relative difference {v.energy_error:.1e})")
     print(f"  collocation      {v.collocation_error:.3e} (integrated vs. collocation cycle displacement)")
     if v.bounds_note():

@@ -457,7 +457,7 @@ class Gait:
         if st is Status.OPTIMAL or (st is Status.PRESCRIBED and (v is None or v.passed)):
             return ""
         numbers = "" if v is None else (
-            f": pose error {v.pose_error_norm:.2e}, {'loop closure' if self.periodic else 'end-shape error'} {v.loop_closure:.2e}, "
+            f": pose error {v.pose_error_norm:.2e}, {' '.join(self.closure(v))}, "
             f"collocation disagreement {v.collocation_error:.2e}"
             + (f", shapes {v.bound_violation:.2e} outside the bounds" if v.bound_violation > v.tolerance else "")
             + f" (tolerance {v.tolerance:g}), energy rel. diff {v.energy_error:.1e} (tolerance {v.energy_tolerance:g})"
@@ -482,9 +482,11 @@ class Gait:
                 f" ({r.starts} start{'s' if r.starts != 1 else ''}; best: {r.ipopt_status}, constraint violation "
                 f"{r.constraint_violation:.2e} after {r.iterations} iterations)"
             )
+            if not self.has_target:  # the status's remedy speaks of a target this problem does not have
+                remedy = "check that max_rate, max_energy and the shape bounds are not extreme (they keep the displacement finite), or try more intervals"
             if r.ipopt_status == "Maximum_Iterations_Exceeded":
                 remedy = f"IPOPT stopped at its iteration limit: raise max_iter (solver_options={{'max_iter': ...}}; max_iter in [solver] of a problem file); or {remedy}"
-            if abs(float(self.target[2])) > 2 * np.pi:
+            if self.has_target and abs(float(self.target[2])) > 2 * np.pi:
                 remedy += f"; theta is in radians ({float(self.target[2]):g} rad is {abs(float(self.target[2])) / (2 * np.pi):.3g} turns)"
         return f"{st.message}{details}. Hint: {remedy}."
 
@@ -626,6 +628,23 @@ class Gait:
 
     __hash__ = None  # type: ignore[assignment]
 
+    def closure(self, verification: Verification, digits: int = 2) -> tuple[str, str]:
+        """How a verification's :attr:`~Verification.loop_closure` reads for this gait: ``("loop closure", value)``,
+        for a free stroke ``("end-shape error", value)``, or ``("end shape", "free (not checked)")`` when its end is free.
+
+        Parameters
+        ----------
+        verification
+            The verification of this gait (its own, or a new one of :func:`gaitopt.verify`).
+        digits
+            Digits after the point of the value.
+        """
+        if self.periodic:
+            return "loop closure", f"{verification.loop_closure:.{digits}e}"
+        if self.end_shape is None:
+            return "end shape", "free (not checked)"
+        return "end-shape error", f"{verification.loop_closure:.{digits}e}"
+
     @property
     def has_target(self) -> bool:
         """Whether the gait was planned to a given target; else (target-free objectives, prescribed
@@ -651,8 +670,8 @@ class Gait:
             f"efficiency {self.efficiency():.6g}, energy {self.energy_per_cycle:.6g}",
         ]
         if v is not None:
-            closure = "loop closure" if self.periodic else "end-shape error"
-            lines.append(f"  verified      pose error {v.pose_error_norm:.2e}, {closure} {v.loop_closure:.2e}, energy rel. diff {v.energy_error:.1e} ({v.integrator})")
+            closure, value = self.closure(v)
+            lines.append(f"  verified      pose error {v.pose_error_norm:.2e}, {closure} {value}, energy rel. diff {v.energy_error:.1e} ({v.integrator})")
             if v.bounds_note():
                 lines.append(f"  bounds        {v.bounds_note()}")
         r = self.solver

@@ -245,3 +245,22 @@ def test_plots_of_a_gait_planned_to_no_target_do_not_call_its_pose_a_target():
     assert "reaching (x, y, θ)" in ax.get_title() and "target" not in ax.get_title()
     assert "reached" in [t.get_text() for t in ax.get_legend().get_texts()]
     assert "reaching" in plot.summary(g).get_suptitle()
+
+
+def test_a_free_end_is_reported_as_not_checked(tmp_path, capsys):
+    """A free stroke with a free end printed 'end-shape error 0.00e+00' for a check that never ran."""
+    g = gaitopt.plan(models.stretching(), (0.05, 0.0, 0.0), intervals=12, starts=1, periodic=False, end="free", refine=0, throw=False)
+    assert "end shape free (not checked)" in g.summary() and "end-shape error" not in g.summary()
+    path = tmp_path / "free.json"
+    g.save(path)
+    out, _ = cli(["verify", path], capsys, 0)
+    assert "end shape        free (not checked)" in out
+    fixed = gaitopt.plan(models.stretching(), (0.05, 0.0, 0.0), intervals=12, starts=1, periodic=False, end="start", refine=0, throw=False)
+    assert "end-shape error" in fixed.summary()
+
+
+def test_a_target_free_plan_that_fails_gets_a_hint_without_a_target():
+    g = gaitopt.plan(models.purcell(), None, objective="displacement", max_rate=2.0, direction=(1, 0, 0),
+                     solver_options={"max_iter": 3}, throw=False, starts=1)
+    assert g.status is Status.NOT_CONVERGED
+    assert "target" not in g.failure() and "raise max_iter" in g.failure() and "max_energy" in g.failure()
