@@ -50,6 +50,13 @@ def _default(key: Key) -> str:
     return _toml(_option_defaults()[key.name])
 
 
+def _prescribed_default(name: str) -> Any:
+    """A default of :func:`gaitopt.simulate_gait` (its polynomials: ``intervals``, ``degree``)."""
+    from .prescribed import simulate_gait
+
+    return inspect.signature(simulate_gait).parameters[name].default
+
+
 def _cell(text: str) -> str:
     return text.replace("|", "\\|")
 
@@ -123,7 +130,8 @@ def problem_files_page() -> str:
         "", "### `[gait]`", "", *_table(GAIT),
         "", "### `[discretisation]`", "", *_table(DISCRETISATION),
         "", "### `[prescribed]`", "", "A user-given gait (`gaitopt.simulate_gait`), with only `intervals` and `degree` in",
-        "`[discretisation]`; either `samples` or `mean`, `cos` and `sin`:", "", *_table(PRESCRIBED),
+        f"`[discretisation]` (defaults {_prescribed_default('intervals')} and {_prescribed_default('degree')}, not the planner's); "
+        "either `samples` or `mean`, `cos` and `sin`:", "", *_table(PRESCRIBED),
         "", "### `[parameters]`", "",
         "The model's keyword arguments (`gaitopt.models`); lists for sequences. `drag_ratio` (C_perp / C_par) may",
         "replace `c_perp`; with both, they must agree.", "", *_model_parameters(),

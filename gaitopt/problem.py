@@ -53,7 +53,7 @@ Objective = Literal["energy", "effort", "time", "displacement", "efficiency"]
 OBJECTIVES: tuple[str, ...] = ("energy", "effort", "time", "displacement", "efficiency")
 # objectives that take no target pose: they maximise a displacement
 TARGET_FREE_OBJECTIVES: tuple[str, ...] = ("displacement", "efficiency")
-Start = Union[None, Literal["free"], Sequence[float]]
+Start = Union[None, Literal["free", "reference"], Sequence[float]]
 Transverse = Literal["free", "zero"]
 TRANSVERSE: tuple[str, ...] = ("free", "zero")
 End = Union[None, Literal["free", "start"], Sequence[float]]
@@ -227,7 +227,8 @@ def make_problem(
         ``"energy"``, ``"effort"``, ``"time"`` (to a target), ``"displacement"`` or
         ``"efficiency"`` (no target; see the module docstring).
     start
-        Start shape ``s(0)``; ``None`` for the reference shape, ``"free"`` for the optimiser's choice.
+        Start shape ``s(0)``; ``None`` (or ``"reference"``, as in problem files) for the reference shape,
+        ``"free"`` for the optimiser's choice.
     lower, upper
         Shape bounds (default: the model's).
     max_rate
@@ -290,11 +291,11 @@ def make_problem(
                 f"objective='time' needs a rate bound on every shape variable; unbounded: {', '.join(unbounded)} (pass max_rate=...)"
             )
     form = _problem_form(swimmer, objective, dur, rates, cycles, direction, transverse, max_energy, periodic, end)
-    if isinstance(start, str):
+    if isinstance(start, str) and start != "reference":  # "reference" as in a problem file
         if start != "free":
-            raise InputError(f"start must be None, 'free' or a shape, got {start!r}")
+            raise InputError(f"start must be None (or 'reference'), 'free' or a shape, got {start!r}")
         s0 = None
-    elif start is None:
+    elif start is None or start == "reference":
         s0 = swimmer.reference_shape.copy()
     else:
         s0 = swimmer.validate_shape(start, check_bounds=False, name="start")

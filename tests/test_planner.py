@@ -351,7 +351,7 @@ def test_a_run_that_raises_in_a_thread_stops_the_others(monkeypatch):
         (dict(objective="time"), "needs a free duration"),
         (dict(objective="time", duration=(0.5, 2.0)), "rate bound on every shape variable; unbounded: alpha_1, alpha_2"),
         (dict(start=(0.1, 9.0)), "alpha_2 = 9 is outside the planning bounds"),
-        (dict(start="anywhere"), "start must be None, 'free' or a shape"),
+        (dict(start="anywhere"), r"start must be None \(or 'reference'\), 'free' or a shape"),
         (dict(intervals=0), "intervals must be an integer >= 1"),
         (dict(scheme="gauss"), "unknown scheme 'gauss'"),
         (dict(max_rate=-1), "max_rate must be a positive"),

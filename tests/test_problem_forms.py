@@ -407,3 +407,8 @@ def test_a_gait_that_dissipates_nothing_verifies_and_has_no_efficiency(name, sou
     assert g.energy_per_cycle < 1e-20 and np.abs(g.cycle_displacement).max() < 1e-10
     assert g.verification.passed and g.status is Status.PRESCRIBED
     assert g.efficiency() == 0.0 and g.efficiency(FORWARD) == 0.0
+
+
+def test_the_api_takes_start_reference_as_problem_files_do():
+    sw = models.purcell()
+    np.testing.assert_array_equal(make_problem(sw, start="reference").start, make_problem(sw).start)
