@@ -159,6 +159,18 @@ def _shape_function(sw: Swimmer, source: Any, duration: float, periodic: bool) -
     return _hermite(samples, duration), samples.shape[0] - 1
 
 
+def _overshoot_note(source: Any, periodic: bool, i: int, lower: float, upper: float) -> str:
+    """For sampled shapes whose variable ``i`` lies inside ``[lower, upper]`` at every sample: the
+    end of a bounds message saying that the curve through them overshoots between the samples."""
+    if callable(source) or isinstance(source, Fourier):
+        return ""
+    samples = np.asarray(source, dtype=float)
+    if not np.all((samples[:, i] >= lower) & (samples[:, i] <= upper)):
+        return ""
+    curve = "trigonometric interpolant" if periodic else "Hermite curve"
+    return f"; the samples lie inside, but the {curve} through them overshoots between them: give more samples near the bounds"
+
+
 def check_cycles(cycles: Any, periodic: Any) -> int:
     """The number of cycles K of a prescribed gait, checked with its periodicity, or :class:`InputError`.
 
@@ -294,6 +306,7 @@ def simulate_gait(
                 raise ShapeBoundsError(
                     f"the gait's {var} ranges over [{lo:g}, {hi:g}], outside the model's bounds [{sw.lower[i]:g}, {sw.upper[i]:g}] "
                     "(the API's check_bounds=False simulates it anyway)" + degrees_hint(hi if hi > sw.upper[i] else lo, sw.lower[i], sw.upper[i])
+                    + _overshoot_note(shapes, periodic, i, sw.lower[i], sw.upper[i])
                 )
     interpolation_error = float(np.max(np.abs(poly - dense)))
     if interpolation_error > tol:

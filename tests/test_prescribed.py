@@ -173,3 +173,13 @@ def test_a_prescribed_gait_that_fails_its_verification_says_why_and_what_to_tigh
     text = g.failure()
     assert "failed its verification: pose error" in text and "tighter rtol and atol" in text
     assert simulate_gait(models.purcell(), circle, 1.0, intervals=16).failure() == ""  # verified: nothing to say
+
+
+def test_samples_inside_the_bounds_whose_curve_overshoots_are_told_why():
+    """Every sample lies inside the bounds, the trigonometric interpolant between them does not."""
+    corners = np.array([[2.0, 0.0], [2.0, 0.5], [-2.0, 0.5], [-2.0, 0.0], [2.0, 0.0]])
+    with pytest.raises(errors.ShapeBoundsError, match="the samples lie inside, but the trigonometric interpolant through them overshoots"):
+        simulate_gait(models.purcell(), corners, 1.0)
+    with pytest.raises(errors.ShapeBoundsError) as info:
+        simulate_gait(models.purcell(), corners * [1.5, 1.0], 1.0)  # a sample itself outside
+    assert "overshoots" not in str(info.value)
