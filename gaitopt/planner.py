@@ -17,6 +17,7 @@ import heapq
 import queue
 import threading
 import time
+from collections import Counter
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, fields
 from typing import Any, Mapping, Sequence
@@ -776,7 +777,15 @@ class Planner:
             return OptimalityEvidence(label, len(runs), len(energies), tuple(energies))
         found, tried = screened[0], screened[1]
         full = _search.distinct(sorted(r.objective * K for r in runs if r.converged and r.label != "warm start"), key=float)
-        coarse = [f.objective for f in found if all(abs(f.objective - e) > _search.REFINE_WITHIN / 10 * abs(e) for e in full)]
+        # a coarse minimum that was re-solved on the full mesh is counted there, whatever its coarse
+        # energy (labels may repeat: each full-mesh run accounts for one coarse minimum of its label)
+        refined = Counter(r.label for r in runs if r.label.endswith(" (screened)"))
+        coarse = []
+        for f in found:  # cheapest first, as the search re-solved them
+            if refined[f"{f.label} (screened)"] > 0:
+                refined[f"{f.label} (screened)"] -= 1
+            elif all(abs(f.objective - e) > _search.REFINE_WITHIN / 10 * abs(e) for e in full):
+                coarse.append(f.objective)
         agree, labels = (screened[2], screened[3]) if len(screened) > 2 else (None, ())
         return OptimalityEvidence(
             self.options.search.value, tried, len(full) + len(coarse), tuple(full + coarse), coarse=len(coarse), symmetric_agree=agree, counterparts=labels

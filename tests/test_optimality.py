@@ -161,3 +161,19 @@ def test_a_target_beyond_one_stroke_is_reached_by_repeated_strokes():
     assert g.succeeded and g.verification.passed
     assert any("strokes" in run.label for run in g.solver.runs)
     assert g.energy <= 1.02 * seeded.energy
+
+
+def test_a_coarse_minimum_re_solved_on_the_full_mesh_is_counted_once():
+    """Its full-mesh energy differs from its coarse one by more than 0.1% (the meshes differ), so
+    it was counted twice: once refined, once as a coarse minimum not refined."""
+    from gaitopt._search import Screened
+    from gaitopt.gait import StartReport
+
+    planner = gaitopt.Planner(gaitopt.models.purcell())
+    found = [Screened("a", 1.00, None), Screened("b", 1.30, None), Screened("c", 2.00, None)]  # coarse, cheapest first
+    runs = [
+        StartReport("a (screened)", 40, "Solve_Succeeded", 12, 1.02, 0.0, True),  # "a" re-solved: 2% above its coarse energy
+        StartReport("b (screened)", 40, "Solve_Succeeded", 15, 1.33, 0.0, True),
+    ]
+    ev = planner._evidence(runs, (found, 16), 0)
+    assert ev.energies == (1.02, 1.33, 2.00) and ev.coarse == 1 and ev.local_optima == 3
