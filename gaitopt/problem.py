@@ -310,6 +310,8 @@ def make_problem(
     if null_effort is not None:
         if isinstance(null_effort, bool) or not isinstance(null_effort, (int, float)) or not np.isfinite(null_effort) or null_effort < 0:
             raise InputError(f"null_effort must be None or a number >= 0, got {null_effort!r}")
+        if objective not in ("energy", "efficiency"):
+            raise InputError(f"null_effort weighs a term of the dissipated energy: it is for the energy and efficiency objectives, not {objective!r}")
     if form["end_shape"] is not None:
         _check_inside(swimmer, form["end_shape"], lo, hi, "end")
     if objective == "displacement" and form["max_energy"] is not None and not np.all(np.isfinite(rates)):

@@ -57,6 +57,8 @@ def test_derivatives_of_the_new_forms_match_automatic_differentiation(name, opti
         ({"periodic": "no"}, "True or False"),
         ({"objective": "displacement", "max_energy": -1.0}, "max_energy"),
         ({"objective": "displacement", "max_rate": 1.0, "direction": (1, 1, 1), "transverse": "zero"}, "weights all three"),
+        ({"objective": "displacement", "max_rate": 1.0, "null_effort": 0.1}, "for the energy and efficiency objectives, not 'displacement'"),
+        ({"objective": "effort", "null_effort": 0.1}, "for the energy and efficiency objectives, not 'effort'"),
     ],
 )
 def test_wrong_combinations_get_one_clear_error(options, words):
