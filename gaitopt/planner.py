@@ -499,7 +499,7 @@ class Planner:
           to a target fails (no start converges, or its gait still fails verification after
           the refinements), it runs once more with every loop also run several times per
           cycle: a target beyond one stroke (measured: stretching to (0.8, 0, 0), which
-          failed in 111 s, verifies at energy 39.47 in 139 s).
+          failed in 111 s, verifies at energy 39.47 in 66 s).
         * ``solver_options``: extra IPOPT options (e.g. ``{"max_iter": 1000}``).
         * ``progress``: ``True`` prints every IPOPT iteration; a callable ``f(iteration, objective,
           infeasibility)`` receives them.
