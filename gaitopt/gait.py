@@ -20,7 +20,7 @@ from ._collocation import basis
 from ._optimality import OptimalityEvidence
 from .errors import InputError
 from .options import DEFAULT_ENERGY_TOLERANCE, DEFAULT_TOLERANCE
-from .problem import TARGET_FREE_OBJECTIVES
+from .problem import TARGET_FREE_OBJECTIVES, unit_weights
 
 FORMAT = "gaitopt.gait/2"
 PRESCRIBED_OBJECTIVE = "prescribed"  # the objective of a user-given gait (gaitopt.simulate_gait)
@@ -411,7 +411,7 @@ class Gait:
             w = np.asarray(w, dtype=float).reshape(-1)
             if w.shape != (3,) or not np.all(np.isfinite(w)) or not np.any(w != 0):
                 raise InputError(f"direction must be 3 finite weights on (x, y, theta), not all zero, got {direction!r}")
-            d = float(w @ g) / float(np.linalg.norm(w))
+            d = float(unit_weights(w) @ g)
         tolerance = self.verification.tolerance if self.verification is not None else DEFAULT_TOLERANCE
         if abs(d) <= tolerance:
             return 0.0

@@ -291,11 +291,13 @@ def make_problem(
                 f"objective='time' needs a rate bound on every shape variable; unbounded: {', '.join(unbounded)} (pass max_rate=...)"
             )
     form = _problem_form(swimmer, objective, dur, rates, cycles, direction, transverse, max_energy, periodic, end)
-    if isinstance(start, str) and start != "reference":  # "reference" as in a problem file
+    if isinstance(start, str) and start == "reference":  # as in a problem file
+        start = None
+    if isinstance(start, str):
         if start != "free":
             raise InputError(f"start must be None (or 'reference'), 'free' or a shape, got {start!r}")
         s0 = None
-    elif start is None or start == "reference":
+    elif start is None:
         s0 = swimmer.reference_shape.copy()
     else:
         s0 = swimmer.validate_shape(start, check_bounds=False, name="start")
@@ -389,7 +391,7 @@ def _problem_form(
             raise InputError(f"direction must be 3 finite weights on (x, y, theta) or None, got {direction!r}")
         if not np.any(w != 0):
             raise InputError("direction must not be all zero: give the weights on (x, y, theta) of the displacement to maximise")
-        w = w / np.linalg.norm(w)  # unit weights: d (and the efficiency) do not scale with them
+        w = unit_weights(w)  # d (and the efficiency) do not scale with them
         w.setflags(write=False)
     if transverse == "zero" and not target_free:
         raise InputError(f"transverse='zero' is for the displacement and efficiency objectives, not {objective!r} (its target fixes every component)")
@@ -459,12 +461,30 @@ def validate_target(target: Any) -> np.ndarray:
     return g
 
 
+def unit_weights(w: np.ndarray) -> np.ndarray:
+    """Direction weights ``w`` (not all zero) scaled to ``|w| = 1``, without overflow or underflow.
+
+    Parameters
+    ----------
+    w
+        Three finite weights on ``(x, y, theta)``, not all zero.
+    """
+    w = np.asarray(w, dtype=float) / float(np.max(np.abs(w)))  # first to order one: the norm of 1e200 overflows
+    return w / float(np.linalg.norm(w))
+
+
 def cycle_displacement(target: np.ndarray, cycles: int) -> np.ndarray:
-    """``g_c = exp(log(g*) / K)``: the per-cycle pose whose K-fold repetition is ``g*``."""
+    """``g_c = exp(log(g*) / K)``: the per-cycle pose whose K-fold repetition is ``g*``.
+
+    The logarithm is undefined for a turn by a non-zero multiple of 2 pi with a translation;
+    such a target is refused for every K (for K = 1 too: the planner's initial loops aim
+    along ``log(g_c)``).
+    """
     try:
         return np.asarray(se2.power(target, 1.0 / cycles), dtype=float)
     except ValueError:
         raise InputError(
             f"target {tuple(float(v) for v in target)} turns by a non-zero multiple of 2 pi while translating: "
-            "no repeated cycle reaches it; change theta slightly"
+            + ("no repeated cycle reaches it" if cycles > 1 else "the planner's initial loops aim along its logarithm, which is undefined there")
+            + "; change theta slightly"
         ) from None

@@ -231,8 +231,10 @@ def test_a_target_turning_by_two_pi_while_translating_is_refused_by_the_file_at_
         gaitopt.load_problem(path)
     _, err = cli(["plan", path, "--quiet"], capsys, 2)
     assert "np.float64" not in err and "multiple of 2 pi" in err
-    with pytest.raises(errors.InputError, match=r"target \(0.01, 0.0, 6.28318\d*\) turns"):
+    with pytest.raises(errors.InputError, match=r"target \(0.01, 0.0, 6.28318\d*\) turns .* no repeated cycle reaches it"):
         gaitopt.plan(models.purcell(), (0.01, 0.0, 2 * math.pi), cycles=2)
+    with pytest.raises(errors.InputError, match="initial loops aim along its logarithm"):  # one cycle: it was a ValueError from se2.log
+        gaitopt.plan(models.purcell(), (0.01, 0.0, 2 * math.pi))
 
 
 def test_plots_of_a_gait_planned_to_no_target_do_not_call_its_pose_a_target():

@@ -414,3 +414,10 @@ def test_a_gait_that_dissipates_nothing_verifies_and_has_no_efficiency(name, sou
 def test_the_api_takes_start_reference_as_problem_files_do():
     sw = models.purcell()
     np.testing.assert_array_equal(make_problem(sw, start="reference").start, make_problem(sw).start)
+    np.testing.assert_array_equal(make_problem(sw, start=np.array([0.1, 0.2])).start, [0.1, 0.2])  # an array is no string
+
+
+@pytest.mark.parametrize("scale", [1e-200, 1e200])
+def test_extreme_direction_weights_normalise_without_overflow(scale):
+    pb = make_problem(models.purcell(), objective="displacement", max_rate=1.0, direction=(scale, 0.0, scale))
+    np.testing.assert_allclose(pb.direction, [2**-0.5, 0.0, 2**-0.5])
