@@ -630,7 +630,11 @@ class Planner:
         strokes = False  # the second search, with repeated strokes (see _attempts)
         first = (stage, count, initial_guess)
         while True:
-            attempts, screen = self._attempts(stage, g_c, g_star, count, initial_guess, refining=refinements > 0, strokes=strokes)
+            # a failed re-solve on a refined mesh leaves the rest to the search with repeated strokes, when it will run
+            second_search_follows = refinements > 0 and not strokes and screened is not None and self.problem.needs_target
+            attempts, screen = self._attempts(
+                stage, g_c, g_star, count, initial_guess, refining=refinements > 0, strokes=strokes, fall_back=not second_search_follows
+            )
             screened = screen if screen is not None else screened
             runs += [stage.report(a) for a in attempts]
             chosen = self._select(stage, attempts, g_star)
@@ -672,14 +676,15 @@ class Planner:
 
     def _attempts(
         self, stage: _Stage, g_c: np.ndarray, g_star: np.ndarray, count: int, initial_guess: Gait | None, refining: bool = False,
-        strokes: bool = False,
+        strokes: bool = False, fall_back: bool = True,
     ) -> tuple[list[_Attempt], tuple[Any, ...] | None]:
         """IPOPT runs on ``stage``: a given gait (``refining``: the failed gait of a coarser mesh) or
         a warm start, then the global search (or bracket loops); with what the coarse screen found, when it ran.
 
         ``strokes``: the second search of a solve whose first failed: the screen tries every
         loop run several times per cycle too (:func:`gaitopt._guesses.ranked_loops`), with no
-        given gait or warm start first.
+        given gait or warm start first. ``fall_back``: whether runs that all fail may be
+        followed by loops on this mesh (not when the search with repeated strokes follows).
         """
         pb, tr = self.problem, stage.transcription
         p = tr.parameters(g_c)
@@ -706,11 +711,10 @@ class Planner:
             x0, lam_x, lam_g = self._warm_point(stage, g_c)
             attempts.append(stage.run(stage.warm_solver(objective_decade(stage.last.objective)), "warm start", x0, p, lam_x, lam_g))
             count -= 1
-        second_search_follows = refining and not strokes and pb.needs_target and self.options.search is not Search.NONE
-        if count <= 0 and not any(a.converged for a in attempts) and not second_search_follows:
+        if count <= 0 and not any(a.converged for a in attempts) and fall_back:
             # The given or warm start failed: fall back on a loop from the brackets. Not when a
             # re-solve on a refined mesh failed and the search with repeated strokes follows
-            # (solve): a fresh loop on the fine mesh is slow and rarely converges where the
+            # (solve, fall_back=False): a fresh loop on the fine mesh is slow and rarely converges where the
             # resampled gait did not (measured: stretching to (0.8, 0, 0), 47 s on 263 intervals
             # for two runs stopped at their iteration limit, before the second search verified).
             count = 1

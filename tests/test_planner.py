@@ -381,20 +381,23 @@ def test_invalid_targets(target, planners):
 
 
 
-@pytest.mark.parametrize(
-    "options, strokes, falls_back",
-    [({}, False, False), ({}, True, True), ({"search": "none"}, False, True)],
-    ids=["second-search-follows", "in-the-second-search", "no-global-search"],
-)
-def test_a_failed_re_solve_on_a_refined_mesh_falls_back_on_loops_only_when_nothing_follows(options, strokes, falls_back):
-    """A re-solve from a failed gait on a refined mesh that does not converge ends the
-    refinement when the search with repeated strokes follows (no fresh loop on the fine mesh);
-    in that second search itself, or without a global search, a loop is still the last resort."""
-    sw = models.stretching()
-    target = np.array([0.05, 0.0, 0.0])
-    good = plan(sw, tuple(target))
-    planner = Planner(sw, solver_options={"max_iter": 1}, **options)  # nothing converges in one iteration
-    attempts, _ = planner._attempts(planner._base, target, target, 1, good, refining=True, strokes=strokes)
-    assert not any(a.converged for a in attempts)
-    refined = [a for a in attempts if a.label.startswith("refined mesh")]
-    assert refined and (len(attempts) > len(refined)) == falls_back
+@pytest.mark.parametrize("given", [False, True], ids=["screened", "given-gait"])
+def test_a_refined_re_solve_falls_back_on_loops_only_when_no_second_search_follows(monkeypatch, given):
+    """After the global screen, a failed re-solve on a refined mesh leaves the rest to the search
+    with repeated strokes (no fresh loop on the fine mesh). A solve from a given gait with one
+    start runs no screen, so no second search can follow: its re-solve keeps the loop fallback."""
+    sw = models.purcell()
+    target = (0.02, 0.0, 0.0)
+    seen = []
+    original = Planner._attempts
+
+    def spy(self, *args, **kwargs):
+        seen.append((kwargs.get("refining") and not kwargs.get("strokes"), kwargs.get("fall_back")))
+        return original(self, *args, **kwargs)
+
+    guess = plan(sw, target, intervals=12) if given else None
+    monkeypatch.setattr(Planner, "_attempts", spy)
+    # a tolerance no gait meets: every solve fails verification and is refined once
+    plan(sw, target, intervals=12, refine=1, verify_tolerance=1e-15, throw=False, initial_guess=guess, starts=1)
+    refined = [fall_back for refining, fall_back in seen if refining]  # in the first search (the second's keep it)
+    assert refined and all(fall_back is given for fall_back in refined)
