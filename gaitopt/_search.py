@@ -119,6 +119,11 @@ class Screened:
     objective: float
     gait: Gait  # on the coarse mesh, not verified
 
+    @property
+    def run_label(self) -> str:
+        """The label of its re-solve on the full mesh."""
+        return f"{self.label} (screened)"
+
 
 def coarse_discretisation(discretisation: "Discretisation") -> "Discretisation":
     """The screen's mesh: :data:`COARSE_INTERVALS` equal intervals, the same polynomials.

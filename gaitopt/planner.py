@@ -723,7 +723,7 @@ class Planner:
                 screen = _search.screen_symmetric(self._coarse_stage(), g_c, g_star, strokes)
             else:
                 screen = _search.screen(self._coarse_stage(), g_c, g_star, strokes)
-            attempts += stage.run_all([(f"{f.label} (screened)", stage.guess_from_gait(f.gait)) for f in _search.to_refine(screen[0], count)], p)
+            attempts += stage.run_all([(f.run_label, stage.guess_from_gait(f.gait)) for f in _search.to_refine(screen[0], count)], p)
             if any(a.converged for a in attempts):
                 count = 0
         if count > 0:  # no global search, or nothing of it converged: the best-ranked loops
@@ -783,11 +783,11 @@ class Planner:
         full = _search.distinct(sorted(r.objective * K for r in runs if r.converged and r.label != "warm start"), key=float)
         # a coarse minimum that was re-solved on the full mesh is counted there, whatever its coarse
         # energy (labels may repeat: each full-mesh run accounts for one coarse minimum of its label)
-        refined = Counter(r.label for r in runs if r.label.endswith(" (screened)"))
+        refined = Counter(r.label for r in runs if r.converged)  # a re-solve that failed leaves its coarse minimum counted
         coarse = []
         for f in found:  # cheapest first, as the search re-solved them
-            if refined[f"{f.label} (screened)"] > 0:
-                refined[f"{f.label} (screened)"] -= 1
+            if refined[f.run_label] > 0:
+                refined[f.run_label] -= 1
             elif all(abs(f.objective - e) > _search.REFINE_WITHIN / 10 * abs(e) for e in full):
                 coarse.append(f.objective)
         agree, labels = (screened[2], screened[3]) if len(screened) > 2 else (None, ())

@@ -177,3 +177,6 @@ def test_a_coarse_minimum_re_solved_on_the_full_mesh_is_counted_once():
     ]
     ev = planner._evidence(runs, (found, 16), 0)
     assert ev.energies == (1.02, 1.33, 2.00) and ev.coarse == 1 and ev.local_optima == 3
+    runs[0] = StartReport("a (screened)", 40, "Maximum_Iterations_Exceeded", 300, 1.5, 1e-3, False)  # its re-solve failed
+    ev = planner._evidence(runs, (found, 16), 1)
+    assert ev.energies == (1.33, 1.00, 2.00) and ev.coarse == 2  # "a" stays a coarse minimum
