@@ -70,11 +70,11 @@ class Verification:
     energy
         Dissipated energy over the K cycles, recomputed by quadrature along the integration.
     energy_error
-        Difference from the collocation energy, relative to the larger of that energy and
-        what the integrator resolves (its ``atol`` per unit time of each interval, summed:
-        ``atol K sum_k 1 / (h_k T)`` over ``energy_tolerance``), so that a gait that
-        dissipates nothing (it does not move, or moves only along directions that dissipate
-        nothing) is not failed on the noise of two near-zero numbers.
+        Difference from the collocation energy, relative to that energy, or to
+        :func:`gaitopt.verification.energy_resolution` over ``energy_tolerance`` where that
+        is larger (``1e-9`` of the model's energy scale): a gait that dissipates nothing (it
+        does not move, or moves only along directions that dissipate nothing) is not failed on
+        the noise of two near-zero numbers.
     collocation_error
         Distance between the integrated and the collocation cycle displacement.
     integrator

@@ -109,6 +109,27 @@ def verify(
     )
 
 
+ENERGY_RESOLUTION = 1e-12  # energies this far below the model's scale (energy_resolution) are rounding noise
+
+
+def energy_resolution(swimmer: Swimmer, duration: float, cycles: int) -> float:
+    """The energy below which two energies of ``cycles`` cycles are taken as equal: :data:`ENERGY_RESOLUTION`
+    times ``K lambda_max(M(s*)) |upper - lower|^2 / T``, the dissipation of sweeping every shape variable
+    across its whole range in one cycle at the model's largest dissipation (it scales with the drag
+    coefficients and the size of the model, as every energy does).
+
+    Parameters
+    ----------
+    swimmer
+        The model (its metric at the reference shape ``s*`` and its bounds).
+    duration, cycles
+        Cycle duration T and number of cycles K.
+    """
+    M = swimmer.metric(swimmer.reference_shape)
+    span = np.asarray(swimmer.upper) - np.asarray(swimmer.lower)
+    return ENERGY_RESOLUTION * cycles * float(np.linalg.eigvalsh(0.5 * (M + M.T)).max()) * float(span @ span) / duration
+
+
 def verify_polynomials(
     swimmer: Swimmer,
     node_shapes: np.ndarray,
@@ -189,9 +210,8 @@ def verify_polynomials(
     closure = 0.0 if end is None else float(np.linalg.norm(state[:n] - end))
     collocation_end = node_poses[-1].T @ basis(degree, scheme).D  # g(T) of the collocation polynomials
     coll = float(np.linalg.norm(first_cycle_end - collocation_end))
-    # relative to the energy, or to what the quadrature resolves where it dissipates (nearly) nothing
-    resolved = float(atol) * cycles * float(np.sum(1.0 / h_T)) / energy_tolerance
-    e_err = abs(integrated_energy - energy) / max(abs(energy), resolved, 1e-300)
+    # relative to the energy, or, where the gait dissipates (nearly) nothing, to the model's energy scale
+    e_err = abs(integrated_energy - energy) / max(abs(energy), energy_resolution(sw, duration, cycles) / energy_tolerance, 1e-300)
     # the shape polynomials against the model's bounds, not through the NLP's bound rows (a
     # free stroke's end was once left unbounded)
     dense = np.einsum("mj,kjn->kmn", basis(degree, scheme).values(np.linspace(0.0, 1.0, _BOUND_SAMPLES)), node_shapes)

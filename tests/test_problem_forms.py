@@ -421,3 +421,17 @@ def test_the_api_takes_start_reference_as_problem_files_do():
 def test_extreme_direction_weights_normalise_without_overflow(scale):
     pb = make_problem(models.purcell(), objective="displacement", max_rate=1.0, direction=(scale, 0.0, scale))
     np.testing.assert_allclose(pb.direction, [2**-0.5, 0.0, 2**-0.5])
+
+
+@pytest.mark.parametrize("parameters", [{}, {"link_lengths": (1e-5,) * 3, "c_par": 1e-3, "c_perp": 2e-3}], ids=["unit", "micro-scale"])
+def test_the_energy_check_stays_relative_for_a_moving_gait_at_any_scale(parameters):
+    """The floor that lets a motionless gait pass scales with the model: a 0.2% wrong energy fails
+    for a swimmer of 10 um links too (an absolute floor let any factor pass there)."""
+    from dataclasses import replace
+
+    from gaitopt import verify
+
+    g = simulate_gait(models.purcell(**parameters), Fourier([0.0, 0.0], [[0.5, 0.0]], [[0.0, 0.5]]), 1.0)
+    assert g.verification.passed
+    assert not verify(replace(g, energy=1.002 * g.energy)).passed
+    assert verify(replace(g, energy=1.0005 * g.energy)).passed
