@@ -19,7 +19,7 @@ from .body import Swimmer, frozen_array
 from ._collocation import basis
 from ._optimality import OptimalityEvidence
 from .errors import InputError
-from .options import DEFAULT_ENERGY_TOLERANCE, DEFAULT_TOLERANCE
+from .options import DEFAULT_ENERGY_TOLERANCE
 from .problem import TARGET_FREE_OBJECTIVES, unit_weights
 
 FORMAT = "gaitopt.gait/2"
@@ -387,10 +387,11 @@ class Gait:
 
         For a loop run at constant power: the displacement per unit metric length of the loop.
         The weights are normalised, so ``(10, 0, 0)`` gives the efficiency of ``(1, 0, 0)``.
-        A displacement within the verification tolerance of 0 (the gait's pose is known no
-        better) has efficiency 0, whatever its energy (e.g. a gait that does not move, or
-        moves only along directions that dissipate nothing); a displacement beyond it with
-        no energy has efficiency ``inf`` (signed).
+        A displacement no larger than the gait's measured pose error (its verification's
+        collocation disagreement, its pose error per cycle, or the integrator's ``atol``,
+        whichever is largest) has efficiency 0, whatever its energy (e.g. a gait that does not
+        move, or moves only along directions that dissipate nothing); a displacement beyond it
+        with no energy has efficiency ``inf`` (signed).
 
         Parameters
         ----------
@@ -412,11 +413,18 @@ class Gait:
             if w.shape != (3,) or not np.all(np.isfinite(w)) or not np.any(w != 0):
                 raise InputError(f"direction must be 3 finite weights on (x, y, theta), not all zero, got {direction!r}")
             d = float(unit_weights(w) @ g)
-        tolerance = self.verification.tolerance if self.verification is not None else DEFAULT_TOLERANCE
-        if abs(d) <= tolerance:
+        if abs(d) <= self._pose_resolution():
             return 0.0
         e = self.energy_per_cycle
         return d / float(np.sqrt(e * self.duration)) if e > 0 else float(np.copysign(np.inf, d))
+
+    def _pose_resolution(self) -> float:
+        """How well the verification knows a cycle's pose (0 without a finite verification)."""
+        v = self.verification
+        if v is None:
+            return 0.0
+        errors = [e for e in (v.collocation_error, v.pose_error_norm / self.cycles, v.atol) if np.isfinite(e)]
+        return max(errors, default=0.0)
 
     @property
     def succeeded(self) -> bool:

@@ -435,3 +435,12 @@ def test_the_energy_check_stays_relative_for_a_moving_gait_at_any_scale(paramete
     assert g.verification.passed
     assert not verify(replace(g, energy=1.002 * g.energy)).passed
     assert verify(replace(g, energy=1.0005 * g.energy)).passed
+
+
+def test_a_tiny_gait_keeps_its_efficiency_whatever_the_accepted_tolerance():
+    """The zero threshold is the measured pose error, not the accepted tolerance: a loop of
+    amplitude 1e-3 moves ~1e-7 per cycle, far below verify_tolerance=1e-3 but far above its error."""
+    g = simulate_gait(models.purcell(), Fourier([0.0, 0.0], [[1e-3, 0.0]], [[0.0, 1e-3]]), 1.0, verify_tolerance=1e-3)
+    d = float(np.hypot(*g.cycle_displacement[:2]))
+    assert 1e-9 < d < 1e-3
+    assert g.efficiency() == pytest.approx(d / np.sqrt(g.energy_per_cycle * g.duration), rel=1e-12)
