@@ -18,6 +18,8 @@ from .errors import GaitoptError, InputError, PlanningError, UncontrollableError
 from .flow import Flow, FlowComparison
 from .gait import Gait
 from .limits import check_limit, check_model_scales
+from .options import DEFAULT_ENERGY_TOLERANCE, DEFAULT_TOLERANCE
+from .verification import DEFAULT_ATOL, DEFAULT_RTOL
 from ._arithmetic import parse_number
 
 EPILOG_MODELS = "example:\n  gaitopt models"
@@ -309,20 +311,23 @@ class _StartProgress:
 
 def _cmd_verify(args: argparse.Namespace) -> int:
     from .gait import Gait
-    from .verification import DEFAULT_ATOL, DEFAULT_RTOL, DEFAULT_TOLERANCE, verify
+    from .verification import verify
 
     radius = None if args.radius is None else parse_number(args.radius, name="--radius")
     if (args.flow == "stokes") != (radius is not None):  # verify() would name its keywords, not these flags
         raise InputError("--flow stokes needs --radius R (the filament radius, in model length units)" if radius is None
                          else "--radius applies only to --flow stokes")
     gait = Gait.load(args.gait)
-    # by default the tolerances the gait was verified with when it was made (its record), so a
-    # prescribed gait simulated with tighter ones is checked as it was
+    # By default the integrator tolerances the gait was verified with when it was made (its
+    # record), so a prescribed gait simulated with tighter ones is integrated as it was; the
+    # accepted errors are the record's only where they are stricter than the defaults (an
+    # edited or loosely verified file does not loosen the check).
     saved = gait.verification
     chosen = {
         "rtol": args.rtol if args.rtol is not None else saved.rtol if saved is not None else DEFAULT_RTOL,
         "atol": args.atol if args.atol is not None else saved.atol if saved is not None else DEFAULT_ATOL,
-        "tolerance": args.tolerance if args.tolerance is not None else saved.tolerance if saved is not None else DEFAULT_TOLERANCE,
+        "tolerance": args.tolerance if args.tolerance is not None else min(saved.tolerance, DEFAULT_TOLERANCE) if saved is not None else DEFAULT_TOLERANCE,
+        "energy_tolerance": min(saved.energy_tolerance, DEFAULT_ENERGY_TOLERANCE) if saved is not None else DEFAULT_ENERGY_TOLERANCE,
     }
     if args.flow == "stokes":  # the Stokes comparison has its own discretisation and no pass/fail tolerance
         given = [f"--{k}" for k in ("rtol", "atol", "tolerance") if getattr(args, k) is not None]
@@ -461,9 +466,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("verify", help="re-integrate a saved gait and report its errors", epilog=EPILOG_VERIFY, formatter_class=raw)
     p.add_argument("gait", help="gait JSON written by gaitopt plan --json or Gait.save")
-    p.add_argument("--tolerance", type=float, help="largest accepted error (default: the gait's own, from its file, else 1e-6)")
-    p.add_argument("--rtol", type=float, help="relative tolerance of the CVODES integration (default: the gait's own, else 1e-10)")
-    p.add_argument("--atol", type=float, help="absolute tolerance of the CVODES integration (default: the gait's own, else 1e-12)")
+    p.add_argument("--tolerance", type=float,
+                   help=f"largest accepted error (default {DEFAULT_TOLERANCE:g}, or the gait file's own where stricter)")
+    p.add_argument("--rtol", type=float, help=f"relative tolerance of the CVODES integration (default: the gait file's own, else {DEFAULT_RTOL:g})")
+    p.add_argument("--atol", type=float, help=f"absolute tolerance of the CVODES integration (default: the gait file's own, else {DEFAULT_ATOL:g})")
     p.add_argument("--flow", choices=[f.value for f in Flow], default=Flow.RFT.value,
                    help="rft: re-integrate the planner's model (default); stokes: re-simulate in 3-D Stokes flow and compare")
     p.add_argument("--radius", metavar="R", help="filament radius for --flow stokes (model length units)")

@@ -207,6 +207,10 @@ def test_verify_uses_the_tolerances_the_gait_was_verified_with(tmp_path, capsys)
     assert "rtol=1e-09, atol=1e-11" in out and "PASSED at tolerance 1e-05" in out
     _, err = cli(["verify", path, "--flow", "stokes", "--radius", "0.02", "--atol", "1e-9"], capsys, 2)
     assert "--atol applies only to --flow rft" in err
+    loose = gaitopt.simulate_gait(sw, gaitopt.Fourier([0.0, 0.0], [[0.5, 0.0]], [[0.0, 0.5]]), 1.0, verify_tolerance=0.1)
+    loose.save(path)
+    out, _ = cli(["verify", path], capsys, 0)
+    assert "PASSED at tolerance 1e-06" in out  # the file's looser acceptance does not loosen the check
 
 
 @pytest.mark.parametrize(
