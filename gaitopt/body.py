@@ -277,7 +277,7 @@ class Swimmer:
                         f"{name}: {nm} = {arr[i]:g} is outside the bounds "
                         f"[{self.lower[i]:g}, {self.upper[i]:g}] of model {self.name!r} "
                         "(the model is valid inside them only; the API's check_bounds=False evaluates anyway)"
-                        + degrees_hint(arr[i], self.lower[i], self.upper[i])
+                        + degrees_hint(arr[i], self.lower[i], self.upper[i], nm)
                     )
         return arr
 
@@ -444,8 +444,19 @@ def check_positive(name: str, value: Any) -> float:
     return v
 
 
-def degrees_hint(value: float, lower: float, upper: float) -> str:
-    """The end of a bounds message for a shape value that is outside ``[lower, upper]`` in radians
+def shape_unit(name: str) -> str:
+    """Unit of a shape variable: ``rad`` for angles (``sigma``, ``alpha_k``), ``length`` otherwise.
+
+    Parameters
+    ----------
+    name
+        The shape variable's name.
+    """
+    return "rad" if name.startswith(("sigma", "alpha")) else "length"
+
+
+def degrees_hint(value: float, lower: float, upper: float, name: str | None = None, *, open_interval: bool = False) -> str:
+    """The end of a bounds message for an angle that is outside ``[lower, upper]`` in radians
     but inside in degrees (the commonest slip with angles), else ``""``.
 
     Parameters
@@ -454,9 +465,17 @@ def degrees_hint(value: float, lower: float, upper: float) -> str:
         The offending value.
     lower, upper
         The bounds it was checked against.
+    name
+        The shape variable it is a value of (no hint unless :func:`shape_unit` says an angle),
+        or ``None`` for an angle by construction (e.g. a model's ``joint_limit``).
+    open_interval
+        The bounds themselves are excluded.
     """
+    if name is not None and shape_unit(name) != "rad":
+        return ""
     radians = float(np.radians(value))
-    if abs(value) > 2 * np.pi and lower <= radians <= upper:
+    inside = lower < radians < upper if open_interval else lower <= radians <= upper
+    if abs(value) > 2 * np.pi and inside:
         return f"; if that is in degrees: angles are in radians, and {value:g} degrees is {radians:.6g}, which is inside"
     return ""
 

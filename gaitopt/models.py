@@ -42,7 +42,7 @@ def _sigma_range(value: Sequence[float]) -> tuple[float, float]:
         if not 0.0 < v < pi:
             raise InputError(
                 f"sigma_range = {value!r}: the half-angle between the links must lie in (0, pi) rad, got {v:g} "
-                "(beyond, the links lie on or cross each other)" + degrees_hint(v, 0.0, pi)
+                "(beyond, the links lie on or cross each other)" + degrees_hint(v, 0.0, pi, open_interval=True)
             )
     return lo, hi
 

@@ -17,7 +17,7 @@ from typing import Any, Sequence
 import numpy as np
 from matplotlib.figure import Figure
 
-from .body import Swimmer
+from .body import Swimmer, shape_unit
 from .gait import Gait
 
 _DENSE = 400  # samples per cycle
@@ -27,17 +27,6 @@ ENERGY_UNIT = "C∥ ℓ³/τ"
 UNITS_NOTE = "units: length ℓ (the model's), time τ, drag C∥ = C_par; power in C∥ ℓ³/τ², energy in C∥ ℓ³/τ"
 _STYLES = ("-", "--", ":", "-.")  # mirror variables (gamma+/gamma-, b+/b-) stay visible when equal
 _SNAPSHOTS = ((0.15, 0.35, 0.85), (0.85, 0.35, 0.15))  # colour of the first and last body snapshot
-
-
-def shape_unit(name: str) -> str:
-    """Unit of a shape variable: ``rad`` for angles (``sigma``, ``alpha_k``), ``length`` otherwise.
-
-    Parameters
-    ----------
-    name
-        The shape variable's name.
-    """
-    return "rad" if name.startswith(("sigma", "alpha")) else "length"
 
 
 def _power_axis_limits(ax: Any, values: np.ndarray) -> None:

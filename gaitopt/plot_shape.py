@@ -23,7 +23,8 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from .gait import Gait
-from .plot import draw_loop, shape_unit, target_label
+from .body import shape_unit
+from .plot import draw_loop, target_label
 from .shapespace import ShapeFigure, ShapeSpace, is_closed
 
 DIRECTIONS = ("x", "y", "θ")

@@ -305,7 +305,7 @@ def simulate_gait(
             if lo < sw.lower[i] - 1e-12 or hi > sw.upper[i] + 1e-12:
                 raise ShapeBoundsError(
                     f"the gait's {var} ranges over [{lo:g}, {hi:g}], outside the model's bounds [{sw.lower[i]:g}, {sw.upper[i]:g}] "
-                    "(the API's check_bounds=False simulates it anyway)" + degrees_hint(hi if hi > sw.upper[i] else lo, sw.lower[i], sw.upper[i])
+                    "(the API's check_bounds=False simulates it anyway)" + degrees_hint(hi if hi > sw.upper[i] else lo, sw.lower[i], sw.upper[i], var)
                     + _overshoot_note(shapes, periodic, i, sw.lower[i], sw.upper[i])
                 )
     interpolation_error = float(np.max(np.abs(poly - dense)))

@@ -180,7 +180,7 @@ def _bounds(sw: Swimmer, value: Any, default: np.ndarray, name: str) -> np.ndarr
         if not lo <= v <= hi:  # the model is valid there only (its verification checks the same bounds)
             raise InputError(
                 f"{name} of {var} = {v:g} is outside the model's bounds [{lo:g}, {hi:g}] "
-                "(planning bounds narrow the model's; widen them with the model's parameters)" + degrees_hint(v, lo, hi)
+                "(planning bounds narrow the model's; widen them with the model's parameters)" + degrees_hint(v, lo, hi, var)
             )
     return arr
 
@@ -360,7 +360,7 @@ def _check_inside(swimmer: Swimmer, s: np.ndarray, lo: np.ndarray, hi: np.ndarra
     for i, var in enumerate(swimmer.shape_names):
         if not lo[i] <= s[i] <= hi[i]:
             raise ShapeBoundsError(
-                f"{name}: {var} = {s[i]:g} is outside the planning bounds [{lo[i]:g}, {hi[i]:g}]" + degrees_hint(s[i], lo[i], hi[i])
+                f"{name}: {var} = {s[i]:g} is outside the planning bounds [{lo[i]:g}, {hi[i]:g}]" + degrees_hint(s[i], lo[i], hi[i], var)
             )
 
 

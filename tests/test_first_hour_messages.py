@@ -270,3 +270,16 @@ def test_a_target_free_plan_that_fails_gets_a_hint_without_a_target():
                      solver_options={"max_iter": 3}, throw=False, starts=1)
     assert g.status is Status.NOT_CONVERGED
     assert "target" not in g.failure() and "raise max_iter" in g.failure() and "max_energy" in g.failure()
+
+
+def test_a_length_out_of_bounds_gets_no_degrees_hint():
+    """gamma_plus is a length: 60 is not '60 degrees'."""
+    with pytest.raises(errors.ShapeBoundsError) as info:
+        gaitopt.plan(models.stretching(), (0.05, 0.0, 0.0), start=(0.8, 60.0, 1.0))
+    assert "gamma_plus = 60" in str(info.value) and "degrees" not in str(info.value)
+    with pytest.raises(errors.InputError) as info:  # 180 degrees is pi, which sigma may not reach
+        models.stretching(sigma_range=(15.0, 180.0))
+    assert "15 degrees is 0.261799" in str(info.value)
+    with pytest.raises(errors.InputError) as info:
+        models.stretching(sigma_range=(0.2, 180.0))
+    assert "degrees" not in str(info.value)
