@@ -491,7 +491,8 @@ class Gait:
                 f"{r.constraint_violation:.2e} after {r.iterations} iterations)"
             )
             if not self.has_target:  # the status's remedy speaks of a target this problem does not have
-                remedy = "check that max_rate, max_energy and the shape bounds are not extreme (they keep the displacement finite), or try more intervals"
+                keeps = "max_rate, max_energy and the shape bounds" if self.objective == "displacement" else "max_rate and the shape bounds"
+                remedy = f"check that {keeps} are not extreme (they keep the {self.objective} finite), or try more intervals"
             if r.ipopt_status == "Maximum_Iterations_Exceeded":
                 remedy = f"IPOPT stopped at its iteration limit: raise max_iter (solver_options={{'max_iter': ...}}; max_iter in [solver] of a problem file); or {remedy}"
             if self.has_target and abs(float(self.target[2])) > 2 * np.pi:

@@ -117,7 +117,7 @@ def _title(gait: Gait) -> str:
     return f"{gait.swimmer.name}: {what} (x, y, θ) = ({x:.3g}, {y:.3g}, {th:.3g} rad), K = {gait.cycles}"
 
 
-def target_label(gait: Gait) -> str:
+def pose_label(gait: Gait) -> str:
     """The legend entry of the pose a gait's plot marks: ``"target"``, or ``"reached"`` for a
     gait planned to no target (target-free objectives, prescribed gaits).
 
@@ -239,7 +239,7 @@ def trajectory(gait: Gait, *, bodies: int = 6) -> Figure:
     ax = fig.add_subplot()
     _, s, _, g = _dense(gait)
     ends = gait.sample(np.arange(1, gait.cycles + 1) * gait.duration)[2]
-    draw_trajectory(ax, gait.swimmer, s, g, bodies=bodies, marks=ends, target=gait.target, target_label=target_label(gait), times=_dense(gait)[0])
+    draw_trajectory(ax, gait.swimmer, s, g, bodies=bodies, marks=ends, target=gait.target, target_label=pose_label(gait), times=_dense(gait)[0])
     ax.set_title(_title(gait), fontsize=10)
     return fig
 
@@ -397,7 +397,7 @@ def summary(gait: Gait) -> Figure:
     grid = fig.add_gridspec(len(groups) + 1, 2)
     ax = fig.add_subplot(grid[:, 0])
     ends = gait.sample(np.arange(1, gait.cycles + 1) * gait.duration)[2]
-    draw_trajectory(ax, sw, s, g, marks=ends, target=gait.target, target_label=target_label(gait), times=t)
+    draw_trajectory(ax, sw, s, g, marks=ends, target=gait.target, target_label=pose_label(gait), times=t)
     ax.set_title("trajectory (body drawn at 6 instants)", fontsize=9)
     first = None
     for row, (unit, idx) in enumerate(groups.items()):

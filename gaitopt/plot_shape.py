@@ -24,7 +24,7 @@ from matplotlib.figure import Figure
 
 from .gait import Gait
 from .body import shape_unit
-from .plot import draw_loop, target_label
+from .plot import draw_loop, pose_label
 from .shapespace import ShapeFigure, ShapeSpace, is_closed
 
 DIRECTIONS = ("x", "y", "θ")
@@ -210,7 +210,7 @@ def frame_trajectory(space: ShapeSpace, gait: Gait) -> Figure:
     h = space.frame_poses(s, g)
     fig = Figure(figsize=(6.8, 5.4), layout="constrained")
     ax = fig.add_subplot()
-    draw_trajectory(ax, gait.swimmer, s, g, bodies=6, target=gait.target, target_label=target_label(gait), times=t)
+    draw_trajectory(ax, gait.swimmer, s, g, bodies=6, target=gait.target, target_label=pose_label(gait), times=t)
     ax.plot(h[:, 0], h[:, 1], color="k", lw=2.4, zorder=6, label=f"origin of the {space.frame} frame")
     idx = np.linspace(0, len(h) - 1, 6).round().astype(int)
     scale = 0.08 * gait.swimmer.length_scale

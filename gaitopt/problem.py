@@ -53,6 +53,7 @@ Objective = Literal["energy", "effort", "time", "displacement", "efficiency"]
 OBJECTIVES: tuple[str, ...] = ("energy", "effort", "time", "displacement", "efficiency")
 # objectives that take no target pose: they maximise a displacement
 TARGET_FREE_OBJECTIVES: tuple[str, ...] = ("displacement", "efficiency")
+DISSIPATION_OBJECTIVES: tuple[str, ...] = ("energy", "efficiency")  # those whose energy regularises null directions (null_effort)
 Start = Union[None, Literal["free", "reference"], Sequence[float]]
 Transverse = Literal["free", "zero"]
 TRANSVERSE: tuple[str, ...] = ("free", "zero")
@@ -312,7 +313,7 @@ def make_problem(
     if null_effort is not None:
         if isinstance(null_effort, bool) or not isinstance(null_effort, (int, float)) or not np.isfinite(null_effort) or null_effort < 0:
             raise InputError(f"null_effort must be None or a number >= 0, got {null_effort!r}")
-        if objective not in ("energy", "efficiency"):
+        if objective not in DISSIPATION_OBJECTIVES:
             raise InputError(f"null_effort weighs a term of the dissipated energy: it is for the energy and efficiency objectives, not {objective!r}")
     if form["end_shape"] is not None:
         _check_inside(swimmer, form["end_shape"], lo, hi, "end")
@@ -320,7 +321,7 @@ def make_problem(
         # the energy budget bounds the path length only along directions that dissipate
         _require_bounded_null(swimmer, null, rates, "with max_energy the displacement objective is unbounded")
     reg, weight = Regularization.NONE, 0.0
-    if objective in ("energy", "efficiency") and null.shape[1] > 0:
+    if objective in DISSIPATION_OBJECTIVES and null.shape[1] > 0:
         if null_effort is None or null_effort > 0:
             reg = Regularization.EFFORT_TERM
             weight = NULL_EFFORT_WEIGHT * float(w.max()) if null_effort is None else float(null_effort)

@@ -125,7 +125,7 @@ GAIT = (
     Key("upper", "table", "upper shape bounds (inside the model's), per shape variable", "model's", 'upper = { sigma = "pi/2" }'),
     Key("max_rate", f"{NUMBER} or table", "bound on each shape rate |u_i|", "model's", "max_rate = 4.0"),
     Key("null_effort", NUMBER, "effort weight along null directions of the metric (see gaitopt.Planner)", None, "null_effort = 1e-3"),
-    Key("direction", "table", "weights on x, y, theta of the displacement to maximise (displacement, efficiency); absent: the distance |(x, y)|", None, "direction = { x = 1.0 }"),
+    Key("direction", "table", "weights on x, y, theta of the displacement to maximise (displacement, efficiency), normalised to unit length; absent: the distance |(x, y)|", None, "direction = { x = 1.0 }"),
     Key("transverse", "string", "`free`, or `zero` to pin the displacement's components outside `direction`", None, 'transverse = "zero"'),
     Key("max_energy", NUMBER, "energy budget per cycle (displacement)", None, "max_energy = 2.0"),
     Key("periodic", "boolean", "`false` for a free stroke: the shape need not return to its start (cycles = 1)", None, "periodic = false"),
