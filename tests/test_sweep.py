@@ -5,6 +5,7 @@ import os
 from concurrent.futures import ProcessPoolExecutor
 import multiprocessing
 
+import numpy as np
 import pytest
 
 from gaitopt import errors
@@ -159,3 +160,42 @@ def test_the_atlas_title_fits_its_figure(panels):
     fig.draw_without_rendering()
     box = fig._suptitle.get_window_extent()  # matplotlib keeps the suptitle there
     assert box.x0 >= 0 and box.x1 <= fig.bbox.width
+
+
+def _atlas_row(x, y, value, theta=0.0, parameters=None, status="optimal"):
+    return {"model": "sliding", "drag_ratio": 2.0, "cycles": 1, "theta": theta, "x": x, "y": y, "status": status,
+            "energy_per_distance": value, "parameters": parameters or {"length": 1.0}}
+
+
+def test_the_atlas_gives_each_parameter_set_its_panel_and_keeps_uneven_spacing():
+    """A length axis was drawn over itself (the last row won), and uneven targets were drawn evenly."""
+    from gaitopt import atlas
+
+    rows = [_atlas_row(x, 0.0, 10 * L + x, parameters={"length": L}) for L in (1.0, 2.0) for x in (0.02, 0.03)]
+    fig = atlas.figure(rows)
+    panels = [ax for ax in fig.axes if ax.get_title().startswith("sliding")]
+    assert [ax.get_title().endswith(f"length = {L}") for ax, L in zip(panels, (1.0, 2.0))] == [True, True]
+    for ax, L in zip(panels, (1.0, 2.0)):
+        np.testing.assert_allclose(ax.collections[0].get_array().compressed(), [10 * L + 0.02, 10 * L + 0.03])
+
+    uneven = [_atlas_row(x, y, 1.0 + x + y) for x in (0.01, 0.02, 0.05) for y in (0.0, 0.01, 0.04)]
+    mesh = atlas.figure(uneven).axes[0].collections[0]
+    edges = mesh.get_coordinates()  # (rows + 1, cols + 1, 2) cell corners
+    # each cell spans halfway to its neighbours, so the targets lie inside their own cells
+    for xs, lo, hi in ((np.array([0.01, 0.02, 0.05]), edges[0, :-1, 0], edges[0, 1:, 0]), (np.array([0.0, 0.01, 0.04]), edges[:-1, 0, 1], edges[1:, 0, 1])):
+        assert np.all((lo < xs) & (xs < hi))
+    np.testing.assert_allclose(edges[0, :, 0], [0.005, 0.015, 0.035, 0.065])  # halfway between 0.01, 0.02, 0.05
+
+
+def test_the_atlas_leaves_pure_turns_blank_beside_translations():
+    """Energy per radian and per length shared one colour scale; a sweep of turns alone keeps them."""
+    from gaitopt import atlas
+
+    mixed = [_atlas_row(x, 0.0, v, theta=0.1) for x, v in ((0.0, 3.0), (0.02, 15.0), (0.04, 11.5))]
+    fig = atlas.figure(mixed)
+    values = fig.axes[0].collections[0].get_array()
+    assert np.ma.is_masked(values[0, 0]) or np.isnan(values[0, 0]) and "per unit distance" in fig.get_suptitle()
+    turns = [_atlas_row(0.0, 0.0, v, theta=t) for t, v in ((0.1, 3.0), (0.2, 2.5))]
+    fig = atlas.figure(turns)
+    assert "per radian" in fig.get_suptitle()
+    assert [float(ax.collections[0].get_array().compressed()[0]) for ax in fig.axes if ax.get_title().startswith("sliding")] == [3.0, 2.5]
