@@ -194,7 +194,8 @@ def test_the_atlas_leaves_pure_turns_blank_beside_translations():
     mixed = [_atlas_row(x, 0.0, v, theta=0.1) for x, v in ((0.0, 3.0), (0.02, 15.0), (0.04, 11.5))]
     fig = atlas.figure(mixed)
     values = fig.axes[0].collections[0].get_array()
-    assert np.ma.is_masked(values[0, 0]) or np.isnan(values[0, 0]) and "per unit distance" in fig.get_suptitle()
+    assert np.ma.is_masked(values[0, 0]) or np.isnan(values[0, 0])  # the pure turn, blank
+    assert list(np.ma.filled(values, np.nan).ravel()[1:]) == [15.0, 11.5] and "per unit distance" in fig.get_suptitle()
     turns = [_atlas_row(0.0, 0.0, v, theta=t) for t, v in ((0.1, 3.0), (0.2, 2.5))]
     fig = atlas.figure(turns)
     assert "per radian" in fig.get_suptitle()
