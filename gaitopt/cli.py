@@ -80,6 +80,9 @@ def _figure_types() -> tuple[str, ...]:
     return tuple(sorted(FigureCanvasBase.get_supported_filetypes()))
 
 
+MAX_DPI = 1200  # a figure of a few inches at this resolution is already tens of megapixels
+
+
 def check_outputs(outputs: Sequence[tuple[str, str | None, tuple[str, ...] | None]], inputs: Sequence[str] = ()) -> None:
     """Refuse, before any work, an output that cannot be written or would overwrite an input.
 
@@ -354,6 +357,13 @@ def _cmd_verify(args: argparse.Namespace) -> int:
 def _cmd_experiments(args: argparse.Namespace) -> int:
     from . import experiments
 
+    if args.out is not None:  # a directory, checked before the experiments run
+        out = Path(args.out)
+        if out.exists() and not out.is_dir():
+            raise InputError(f"--out {args.out!r} is a file; give a directory (it is created if missing)")
+        existing = next((parent for parent in out.parents if parent.exists()), Path("."))
+        if not existing.is_dir() or not os.access(existing, os.W_OK) or (out.is_dir() and not os.access(out, os.W_OK)):
+            raise InputError(f"--out {args.out!r}: not writable")
     exps = experiments.run_all()
     print(experiments.brief(exps))
     paths = experiments.write_all(args.out, exps)  # args.out None: a new folder
@@ -398,8 +408,13 @@ def _cmd_atlas(args: argparse.Namespace) -> int:
 
 def _cmd_shape_space(args: argparse.Namespace) -> int:
     from .plot_shape import shape_figure
-    from .shapespace import is_closed, shape_space
+    from .shapespace import ShapeFigure, check_grid, is_closed, shape_space
 
+    check_outputs([("--plot", args.plot, _figure_types())], inputs=[args.gait] if args.gait else [])
+    check_integer("--dpi", args.dpi, 1, MAX_DPI)
+    check_grid(args.grid)
+    if args.figure == ShapeFigure.TRAJECTORY.value and not args.gait:  # before the grid is computed
+        raise InputError("--figure trajectory draws a gait: give --gait GAIT.json")
     gait = None
     if args.gait:
         from .gait import Gait

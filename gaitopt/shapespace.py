@@ -71,6 +71,7 @@ from .body import Swimmer
 from .errors import GaitoptError, InputError, UnknownNameError
 from .gait import Gait
 from .lie import bracket_function
+from .limits import MAX_SHAPE_GRID
 
 DEFAULT_GRID = 31
 MIN_GRID = 5
@@ -658,15 +659,29 @@ def _frozen(a: Any) -> np.ndarray:
     return arr
 
 
-def _grid_size(grid: Any) -> tuple[int, int]:
+def check_grid(grid: Any) -> tuple[int, int]:
+    """Points per axis of a shape-space grid: an integer, or a pair, each in ``MIN_GRID..MAX_SHAPE_GRID``.
+
+    Parameters
+    ----------
+    grid
+        The grid size given.
+
+    Raises
+    ------
+    InputError
+        Not such an integer or pair; the message says what is accepted.
+    """
     vals = (grid, grid) if isinstance(grid, (int, np.integer)) and not isinstance(grid, bool) else grid
     try:
         n1, n2 = vals
-        ok = all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) and v >= MIN_GRID for v in (n1, n2))
+        ok = all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) and MIN_GRID <= v <= MAX_SHAPE_GRID for v in (n1, n2))
     except (TypeError, ValueError):
         ok = False
     if not ok:
-        raise InputError(f"grid must be an integer >= {MIN_GRID} or a pair of them (points per axis), got {grid!r}")
+        raise InputError(
+            f"grid must be an integer in {MIN_GRID}..{MAX_SHAPE_GRID} or a pair of them (points per axis; gaitopt.limits), got {grid!r}"
+        )
     return int(n1), int(n2)
 
 
@@ -731,7 +746,7 @@ def shape_space(
     UnknownNameError
         An unknown frame or shape variable name.
     """
-    n1, n2 = _grid_size(grid)
+    n1, n2 = check_grid(grid)
     kind, link = parse_frame(swimmer, frame)
     free, fixed_values = _slice(swimmer, fixed)
     if ranges is None:

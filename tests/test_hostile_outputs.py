@@ -103,3 +103,38 @@ def test_sweep_restart_leaves_a_file_that_is_not_a_results_file_alone(tmp_path, 
     err = run_cli(["sweep", spec, "--out", notes, "--restart", "--workers", 1, "--quiet"], capsys, 2)
     assert "line 1 is not a JSON row" in err
     assert notes.read_text() == "my notes\n"
+
+
+@pytest.fixture()
+def no_shape_space(monkeypatch):
+    """Fail loudly if the shape-space grid starts being computed."""
+    import gaitopt.shapespace
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("the grid was computed before the arguments were checked")
+
+    monkeypatch.setattr(gaitopt.shapespace, "shape_space", refuse)
+
+
+@pytest.mark.parametrize(
+    "extra, message",
+    [
+        (["--plot", "/nonexistent/x.png"], "the directory '/nonexistent' does not exist"),
+        (["--plot", "{tmp}/out.txt"], "cannot write a .txt"),
+        (["--plot", "{tmp}/out"], "cannot write a file without extension"),  # matplotlib wrote out.png and said 'wrote out'
+        (["--plot", "{tmp}/a.png", "--dpi", "0"], "--dpi must be an integer in 1..1200, got 0"),
+        (["--plot", "{tmp}/a.png", "--grid", "100000"], "grid must be an integer in 5..501"),
+        (["--plot", "{tmp}/a.png", "--figure", "trajectory"], "--figure trajectory draws a gait: give --gait"),
+    ],
+)
+def test_shape_space_checks_its_arguments_before_the_grid(tmp_path, capsys, no_shape_space, extra, message):
+    argv = ["shape-space", "purcell"] + [a.format(tmp=tmp_path) for a in extra]
+    assert message in run_cli(argv, capsys, 2)
+
+
+def test_experiments_refuse_a_file_as_their_directory_before_running(tmp_path, capsys, monkeypatch):
+    from gaitopt import experiments
+
+    monkeypatch.setattr(experiments, "run_all", lambda: (_ for _ in ()).throw(AssertionError("the experiments ran")))
+    path = write(tmp_path, "not a directory", "g.json")
+    assert "is a file; give a directory" in run_cli(["experiments", "--out", path], capsys, 2)
