@@ -116,9 +116,10 @@ class ControllabilityReport:
             for b in items:
                 v = ", ".join(f"{c:+.7f}" for c in b.value)
                 lines.append(f"  depth {d}  {b.label:<40s} ({v})")
-        sv = ", ".join(f"{x:.3g}" for x in self.singular_values)
+        sv = ", ".join(f"{x:.3g}" for x in self.singular_values) or "none: no brackets"
         lines.append(f"  rank {self.rank} (relative singular values {sv}; tolerance {self.tolerance:g})")
-        lines.append(f"  gait controllable: {self.gait_controllable}; total controllable: {self.total_controllable}")
+        limited = "" if self.gait_controllable else f" (brackets up to depth {self.max_depth})"
+        lines.append(f"  gait controllable: {self.gait_controllable}{limited}; total controllable: {self.total_controllable}")
         lines.append("")
         lines.append(self.explanation)
         return "\n".join(lines)
@@ -275,6 +276,13 @@ def _explain(r: ControllabilityReport) -> str:
         extra = (
             " With a single shape variable every periodic shape path is reciprocal and the only "
             "bracket, [Z, Z], vanishes: this is Purcell's scallop theorem."
+        )
+    if n_shape > 1 and r.max_depth < lie.MAX_DEPTH:  # deeper brackets may still span what these miss
+        return (
+            f"{where} is not shown gait controllable: the brackets up to depth {r.max_depth} span only a "
+            f"{r.rank}-dimensional subspace of se(2), missing {miss}. Deeper brackets may span more: check "
+            f"again with a larger depth (up to {lie.MAX_DEPTH}; max_depth in the API, --depth on the CLI). "
+            "Until then gaitopt will not plan gaits for it."
         )
     return (
         f"{where} is not gait controllable: the brackets up to depth {r.max_depth} span only a "

@@ -198,3 +198,15 @@ def test_mirror_relations_of_depth_two_brackets(ratio):
         bp, bm, pm = bracket(sw, ("sigma", p)), bracket(sw, ("sigma", m)), bracket(sw, (p, m))
         np.testing.assert_allclose(bp * [1, -1, -1], bm, atol=1e-12)
         assert abs(pm[0]) < 1e-12
+
+
+def test_a_depth_limited_verdict_says_it_is_limited():
+    """Purcell at the straight shape needs depth 3: at depth 2 it is 'not shown' controllable, not 'not'."""
+    from gaitopt import controllability, models
+
+    shallow = controllability(models.purcell(), at=(0.0, 0.0), max_depth=2)
+    assert not shallow.gait_controllable and "not shown gait controllable" in shallow.explanation
+    assert "larger depth" in shallow.explanation and "(brackets up to depth 2)" in str(shallow)
+    assert controllability(models.purcell(), at=(0.0, 0.0)).gait_controllable
+    scallop = controllability(models.scallop())
+    assert "is not gait controllable" in scallop.explanation and "scallop theorem" in scallop.explanation
