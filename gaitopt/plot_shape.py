@@ -217,8 +217,8 @@ def frame_trajectory(space: ShapeSpace, gait: Gait) -> Figure:
     ax.quiver(h[idx, 0], h[idx, 1], scale * np.cos(h[idx, 2]), scale * np.sin(h[idx, 2]), color="k",
               angles="xy", scale_units="xy", scale=1.0, width=0.005, zorder=7)
     ax.legend(fontsize=8, loc="best")
-    ax.set_title(f"{gait.swimmer.name}: the model frame's origin and the {space.frame} frame's (arrows: its x-axis)",
-                 fontsize=9)
+    frames = "the model frame's origin" + ("" if space.frame == "model" else f" and the {space.frame} frame's (black)")
+    ax.set_title(f"{gait.swimmer.name}: {frames}; arrows: the {space.frame} frame's x-axis", fontsize=9)
     return fig
 
 

@@ -67,7 +67,7 @@ import casadi as ca
 import numpy as np
 
 from . import se2
-from .body import Swimmer
+from .body import Swimmer, degrees_hint
 from .errors import GaitoptError, InputError, UnknownNameError
 from .gait import Gait
 from .lie import bracket_function
@@ -695,7 +695,10 @@ def _slice(swimmer: Swimmer, fixed: Mapping[str, float] | None) -> tuple[tuple[i
         except (TypeError, ValueError):
             raise InputError(f"fixed value of {name!r} must be a number, got {value!r}") from None
         if not (swimmer.lower[i] <= v <= swimmer.upper[i]):
-            raise InputError(f"fixed {name} = {v:g} is outside its bounds [{swimmer.lower[i]:g}, {swimmer.upper[i]:g}]")
+            raise InputError(
+                f"fixed {name} = {v:g} is outside its bounds [{swimmer.lower[i]:g}, {swimmer.upper[i]:g}]"
+                + degrees_hint(v, swimmer.lower[i], swimmer.upper[i], name)
+            )
         values[swimmer.shape_names[i]] = v
     free = tuple(i for i, n in enumerate(swimmer.shape_names) if n not in values)
     if swimmer.n_shape < 2:
