@@ -415,7 +415,10 @@ def read_results(path: str | Path) -> list[dict[str, Any]]:
             except (UnicodeDecodeError, json.JSONDecodeError, RecursionError):
                 if not complete:
                     break  # the last line, cut short by an interruption
-                raise ResultsFileError(f"{p}: line {number} is not a JSON row (not UTF-8 JSON); not a results file of gaitopt sweep") from None
+                raise ResultsFileError(
+                    f"{p}: line {number} is not one JSON object (a results file of gaitopt sweep has one per line, "
+                    "in UTF-8; a gait file is one object over many lines)"
+                ) from None
             if not isinstance(row, dict) or not isinstance(row.get("id"), str):
                 raise ResultsFileError(f"{p}: line {number} is not a result row (a JSON object with an 'id')")
             rows.append(row)

@@ -101,7 +101,7 @@ def test_sweep_restart_leaves_a_file_that_is_not_a_results_file_alone(tmp_path, 
     notes = tmp_path / "notes.txt"
     notes.write_text("my notes\n")
     err = run_cli(["sweep", spec, "--out", notes, "--restart", "--workers", 1, "--quiet"], capsys, 2)
-    assert "line 1 is not a JSON row" in err
+    assert "line 1 is not one JSON object" in err
     assert notes.read_text() == "my notes\n"
 
 

@@ -95,10 +95,10 @@ def test_files_that_are_not_utf8(tmp_path, capsys, kind):
 def test_results_file_not_utf8_or_not_rows(tmp_path, capsys):
     r = tmp_path / "r.jsonl"
     r.write_bytes(b'{"id": "a\xff"}\n')
-    with pytest.raises(errors.ResultsFileError, match="line 1 is not a JSON row"):
+    with pytest.raises(errors.ResultsFileError, match="line 1 is not one JSON object"):
         read_results(r)
     for content, message in (("[1, 2]\n", "line 1 is not a result row"), ('{"x": 1}\n', "line 1 is not a result row"),
-                             ('{"id": "a"}\nnot json\n{"id": "b"}\n', "line 2 is not a JSON row")):
+                             ('{"id": "a"}\nnot json\n{"id": "b"}\n', "line 2 is not one JSON object")):
         r.write_text(content)
         with pytest.raises(errors.ResultsFileError, match=message):
             read_results(r)
