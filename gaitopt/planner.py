@@ -25,7 +25,7 @@ from typing import Any, Mapping, Sequence
 import casadi as ca
 import numpy as np
 
-from . import _guesses as guesses, _interrupt as interrupt, _search, se2
+from . import _guesses as guesses, _interrupt as interrupt, _search, lie, se2
 from ._callbacks import Progress, StopWhen, print_progress
 from ._optimality import OptimalityEvidence, Search
 from .body import Swimmer, check_integer
@@ -547,6 +547,10 @@ class Planner:
             raise InputError("compile=True needs a fixed duration; a free duration (objective 'time' or a range) uses CasADi's own derivatives")
         if solver.check_controllability:
             report = controllability(problem.swimmer, at=problem.nominal_start, check_bounds=False)
+            if not report.gait_controllable and report.max_depth < lie.MAX_DEPTH:
+                # before refusing, the deepest brackets (seconds, and only here): the verdict is
+                # then not one of the default depth, which a user could not change for plan
+                report = controllability(problem.swimmer, at=problem.nominal_start, max_depth=lie.MAX_DEPTH, check_bounds=False)
             if not report.gait_controllable:
                 raise UncontrollableError(
                     f"{problem.swimmer.name} is not gait controllable at s0 = {tuple(round(float(v), 6) for v in problem.nominal_start)}: "

@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, strategies as st
 
 from conftest import random_shapes
-from gaitopt import Segment, Swimmer, bracket, brackets, controllability, controllability_scan, errors, lie, models, paper, se2
+from gaitopt import Planner, Segment, Swimmer, bracket, brackets, controllability, controllability_scan, errors, lie, models, paper, se2
 from gaitopt._simulate import simulate_piecewise
 
 PI4 = math.pi / 4
@@ -129,6 +129,10 @@ def test_a_symmetric_swimmer_lacks_lateral_motion_and_rotation():
     missing = np.array(r.missing_directions)
     assert np.allclose(np.abs(missing[:, 0]), 0) and len(missing) == 2
     assert "y-translation" in r.explanation or "rotation" in r.explanation
+    # the planner refuses it on the deepest brackets: no advice to check a larger depth, which plan cannot take
+    with pytest.raises(errors.UncontrollableError) as info:
+        Planner(sw)
+    assert "up to depth 6" in str(info.value) and "not shown" not in str(info.value) and "larger depth" not in str(info.value)
 
 
 @pytest.mark.parametrize(
