@@ -200,3 +200,25 @@ def test_the_atlas_leaves_pure_turns_blank_beside_translations():
     fig = atlas.figure(turns)
     assert "per radian" in fig.get_suptitle()
     assert [float(ax.collections[0].get_array().compressed()[0]) for ax in fig.axes if ax.get_title().startswith("sliding")] == [3.0, 2.5]
+
+
+def test_the_atlas_scales_pure_turns_apart_orders_panels_by_number_and_refuses_conflicting_rows():
+    from gaitopt import atlas
+
+    mixed = [_atlas_row(x, 0.0, v, theta=0.1) for x, v in ((0.0, 3.0), (0.02, 15.0), (0.04, 11.5))]
+    mesh = atlas.figure(mixed).axes[0].collections[0]
+    assert mesh.get_clim() == (11.5, 15.0)  # the turn's 3.0 (per radian) does not set the scale
+    # a panel of pure turns beside one of translations: its own scale, labelled per radian
+    rows = [_atlas_row(x, 0.0, v) for x, v in ((0.02, 15.0), (0.04, 11.5))] + [_atlas_row(0.0, 0.0, 2.0, theta=0.2)]
+    fig = atlas.figure(rows)
+    panels = [ax for ax in fig.axes if ax.get_title().startswith("sliding")]
+    (lo1, hi1), (lo2, hi2) = (ax.collections[0].get_clim() for ax in panels)
+    assert (lo1, hi1) == (11.5, 15.0) and lo2 <= 2.0 <= hi2 < 11.5  # matplotlib widens a one-value range
+    assert "energy per radian (pure turns)" in [ax.get_ylabel() for ax in fig.axes]  # its colour bar
+    # panels in numeric order of a parameter axis (as text, 10 came before 2)
+    rows = [_atlas_row(0.02, 0.0, L, parameters={"length": L}) for L in (10.0, 2.0, 1.0)]
+    titles = [ax.get_title() for ax in atlas.figure(rows).axes if ax.get_title().startswith("sliding")]
+    assert [t.rsplit("= ", 1)[1] for t in titles] == ["1.0", "2.0", "10.0"]
+    with pytest.raises(errors.InputError, match=r"two rows for the target \(0.02, 0, 0\) of sliding differ"):
+        atlas.figure([_atlas_row(0.02, 0.0, 1.0), _atlas_row(0.02, 0.0, 2.0)])
+    assert atlas.figure([_atlas_row(0.02, 0.0, 1.0), _atlas_row(0.02, 0.0, 1.0)])  # a repeated task: the same value
