@@ -17,7 +17,7 @@ from .controllability import controllability
 from .errors import GaitoptError, InputError, PlanningError, UncontrollableError
 from .flow import Flow, FlowComparison
 from .gait import Gait
-from .limits import check_limit, check_model_scales
+from .limits import MAX_DPI, MAX_SHAPE_GRID, check_limit, check_model_scales
 from .options import DEFAULT_ENERGY_TOLERANCE, DEFAULT_TOLERANCE
 from .verification import DEFAULT_ATOL, DEFAULT_RTOL
 from ._arithmetic import parse_number
@@ -78,9 +78,6 @@ def _figure_types() -> tuple[str, ...]:
     from matplotlib.backend_bases import FigureCanvasBase
 
     return tuple(sorted(FigureCanvasBase.get_supported_filetypes()))
-
-
-MAX_DPI = 1200  # a figure of a few inches at this resolution is already tens of megapixels
 
 
 def check_outputs(outputs: Sequence[tuple[str, str | None, tuple[str, ...] | None]], inputs: Sequence[str] = ()) -> None:
@@ -361,9 +358,11 @@ def _cmd_experiments(args: argparse.Namespace) -> int:
         out = Path(args.out)
         if out.exists() and not out.is_dir():
             raise InputError(f"--out {args.out!r} is a file; give a directory (it is created if missing)")
-        existing = next((parent for parent in out.parents if parent.exists()), Path("."))
-        if not existing.is_dir() or not os.access(existing, os.W_OK) or (out.is_dir() and not os.access(out, os.W_OK)):
-            raise InputError(f"--out {args.out!r}: not writable")
+        existing = out if out.is_dir() else next((parent for parent in out.parents if parent.exists()), Path("."))
+        if not existing.is_dir():
+            raise InputError(f"--out {args.out!r}: {str(existing)!r} is a file, so no directory can be made under it")
+        if not os.access(existing, os.W_OK):
+            raise InputError(f"--out {args.out!r}: the directory {str(existing)!r} is not writable")
     exps = experiments.run_all()
     print(experiments.brief(exps))
     paths = experiments.write_all(args.out, exps)  # args.out None: a new folder
@@ -408,11 +407,14 @@ def _cmd_atlas(args: argparse.Namespace) -> int:
 
 def _cmd_shape_space(args: argparse.Namespace) -> int:
     from .plot_shape import shape_figure
-    from .shapespace import ShapeFigure, check_grid, is_closed, shape_space
+    from .shapespace import MIN_GRID, ShapeFigure, check_grid, is_closed, shape_space
 
     check_outputs([("--plot", args.plot, _figure_types())], inputs=[args.gait] if args.gait else [])
     check_integer("--dpi", args.dpi, 1, MAX_DPI)
-    check_grid(args.grid)
+    try:
+        check_grid(args.grid)
+    except InputError:
+        raise InputError(f"--grid must be an integer in {MIN_GRID}..{MAX_SHAPE_GRID} (points per axis), got {args.grid}") from None
     if args.figure == ShapeFigure.TRAJECTORY.value and not args.gait:  # before the grid is computed
         raise InputError("--figure trajectory draws a gait: give --gait GAIT.json")
     gait = None

@@ -102,6 +102,7 @@ def _limits() -> list[str]:
         ("links of an N-link swimmer (`n`, `link_lengths`)", limits.MAX_LINKS),
         ("values of one sweep axis", limits.MAX_AXIS_VALUES), ("tasks of one sweep", limits.MAX_TASKS),
         ("grid points per axis of a shape-space picture (`gaitopt shape-space --grid`, `shape_space(grid=)`)", limits.MAX_SHAPE_GRID),
+        ("resolution of a shape-space figure (`gaitopt shape-space --dpi`)", limits.MAX_DPI),
         ("size of a problem or sweep file (bytes)", limits.MAX_FILE_BYTES),
         ("size of a gait file (bytes)", limits.MAX_GAIT_FILE_BYTES),
         ("characters of one expression", numbers.MAX_LENGTH), ("nesting of one expression", numbers.MAX_DEPTH),

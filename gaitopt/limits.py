@@ -24,6 +24,7 @@ MAX_LINKS = 16  # links of an N-link swimmer
 MAX_AXIS_VALUES = 10_000  # values of one sweep axis
 MAX_TASKS = 100_000  # tasks of one sweep
 MAX_SHAPE_GRID = 501  # grid points per axis of a shape-space picture (time and memory grow with its square)
+MAX_DPI = 1200  # resolution of a CLI figure: a few inches at this resolution are already tens of megapixels
 
 # Model parameters that are lengths or drag coefficients lie in [MIN_SCALE, MAX_SCALE], and
 # C_perp / C_par in [1 / MAX_DRAG_RATIO, MAX_DRAG_RATIO]: far outside, the resistance

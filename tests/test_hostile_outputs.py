@@ -123,7 +123,7 @@ def no_shape_space(monkeypatch):
         (["--plot", "{tmp}/out.txt"], "cannot write a .txt"),
         (["--plot", "{tmp}/out"], "cannot write a file without extension"),  # matplotlib wrote out.png and said 'wrote out'
         (["--plot", "{tmp}/a.png", "--dpi", "0"], "--dpi must be an integer in 1..1200, got 0"),
-        (["--plot", "{tmp}/a.png", "--grid", "100000"], "grid must be an integer in 5..501"),
+        (["--plot", "{tmp}/a.png", "--grid", "100000"], "--grid must be an integer in 5..501 (points per axis), got 100000"),
         (["--plot", "{tmp}/a.png", "--figure", "trajectory"], "--figure trajectory draws a gait: give --gait"),
     ],
 )
@@ -138,3 +138,4 @@ def test_experiments_refuse_a_file_as_their_directory_before_running(tmp_path, c
     monkeypatch.setattr(experiments, "run_all", lambda: (_ for _ in ()).throw(AssertionError("the experiments ran")))
     path = write(tmp_path, "not a directory", "g.json")
     assert "is a file; give a directory" in run_cli(["experiments", "--out", path], capsys, 2)
+    assert "is a file, so no directory can be made under it" in run_cli(["experiments", "--out", path / "sub"], capsys, 2)
