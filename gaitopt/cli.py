@@ -67,6 +67,8 @@ def _key_values(items: Sequence[str] | None, option: str) -> dict[str, float]:
         if not sep:
             raise GaitoptError(f"{option} takes KEY=VALUE, got {item!r}")
         key = key.strip()
+        if key in out:  # the last one would silently win
+            raise InputError(f"{option} {key} is given twice ({out[key]:g} and {value.strip()}); give it once")
         if key in INTEGER_PARAMETERS and value.strip().isdigit():  # n=6 links, not 6.0
             out[key] = int(value)
         else:

@@ -182,6 +182,9 @@ def load_sweep(path: str | Path) -> SweepSpec:
         if name not in accepted_axes:
             raise file_error(p, f"unknown axis {name!r}; accepted: {', '.join(accepted_axes)}")
         axes[name] = _axis_values(p, name, value, variables)
+        repeated = sorted({v for v in axes[name] if axes[name].count(v) > 1})
+        if repeated:  # each of its tasks would be planned twice
+            raise file_error(p, f"axis {name!r} repeats {', '.join(f'{v:g}' for v in repeated)}; give each value once")
     for name in TARGET_AXES:
         axes.setdefault(name, (0.0,))
     n_tasks = int(np.prod([len(v) for v in axes.values()], dtype=float))
@@ -189,7 +192,7 @@ def load_sweep(path: str | Path) -> SweepSpec:
         raise file_error(p, f"the axes make {n_tasks} tasks; at most {MAX_TASKS} (gaitopt.limits): split the sweep")
     if "cycles" in axes:
         if any(c != int(c) or not 1 <= c <= MAX_CYCLES for c in axes["cycles"]):
-            raise file_error(p, f"axes.cycles must be integers in 1..{MAX_CYCLES}, got {axes['cycles']}")
+            raise file_error(p, f"axes.cycles must be integers in 1..{MAX_CYCLES}, got {', '.join(f'{c:g}' for c in axes['cycles'])}")
         if "cycles" in (data.get("gait") or {}):
             raise file_error(p, "cycles is both an axis and a [gait] option; keep one")
     for table in ("discretisation", "gait", "parameters", "solver"):
@@ -579,6 +582,12 @@ def sweep(
     try:
         existing = read_results(out)  # first: refuse (and leave alone) a file that is not a results file
         if resume:
+            foreign = sorted({str(r.get("model")) for r in existing} - {spec.model})
+            if foreign:  # appending would mix two sweeps in one file (their atlas could not tell them apart)
+                raise InputError(
+                    f"{out} holds results of another model ({', '.join(foreign)}), not {spec.model!r}: give another results "
+                    "file, or overwrite this one (gaitopt sweep --restart; resume=False in the API)"
+                )
             _repair_tail(fh)
             done = {r["id"] for r in existing}
         else:

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from gaitopt import errors, models, plan, se2
-from gaitopt.gait import Gait, Status
+from gaitopt.gait import Gait
 from gaitopt.planner import Planner
 from gaitopt.problem import cycle_displacement, validate_target
 from gaitopt.verification import verify

@@ -139,3 +139,8 @@ def test_experiments_refuse_a_file_as_their_directory_before_running(tmp_path, c
     path = write(tmp_path, "not a directory", "g.json")
     assert "is a file; give a directory" in run_cli(["experiments", "--out", path], capsys, 2)
     assert "is a file, so no directory can be made under it" in run_cli(["experiments", "--out", path / "sub"], capsys, 2)
+
+
+def test_shape_space_refuses_a_variable_fixed_twice(tmp_path, capsys, no_shape_space):
+    argv = ["shape-space", "stretching", "--fixed", "gamma_minus=1", "--fixed", "gamma_minus=1.2", "--plot", tmp_path / "a.png"]
+    assert "--fixed gamma_minus is given twice (1 and 1.2)" in run_cli(argv, capsys, 2)  # the last one silently won

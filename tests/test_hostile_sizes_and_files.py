@@ -50,7 +50,8 @@ def test_an_nlink_of_200_links_is_refused(tmp_path):
         ("x = { from = 0, to = 1, num = 100000000 }\n", "axes.x.num must be an integer in 1..10000"),
         ("x = [" + ", ".join(["0.01"] * 20000) + "]\n", "axis 'x' has 20000 values; at most 10000"),
         ("x = { from = 0.01, to = 0.02, num = 1000 }\ny = { from = 0, to = 0.01, num = 1000 }\n", "the axes make 1000000 tasks; at most 100000"),
-        ("x = [0.01]\ncycles = [5000]\n", "axes.cycles must be integers in 1..1000"),
+        ("x = [0.01]\ncycles = [5000]\n", "axes.cycles must be integers in 1..1000, got 5000"),
+        ("x = [0.01, 0.02, 0.01]\n", "axis 'x' repeats 0.01; give each value once"),  # its tasks ran twice
     ],
 )
 def test_sweep_sizes_are_limited(tmp_path, capsys, axes, message):
@@ -167,3 +168,12 @@ def test_malformed_sweep_files(tmp_path, capsys, text, message):
         load_sweep(path)
     assert message in str(info.value)
     run_cli(["sweep", path, "--out", tmp_path / "r.jsonl", "--quiet"], capsys, 2)
+
+
+def test_a_sweep_does_not_append_to_another_models_results(tmp_path, capsys):
+    """The rows of two models in one file were indistinguishable in its atlas."""
+    other = tmp_path / "other.jsonl"
+    other.write_text(json.dumps({"id": "t1", "model": "stretching", "x": 0.01}) + "\n")
+    path = write(tmp_path, 'model = "purcell"\n[axes]\nx = [0.01]\n', "s.toml")
+    assert "holds results of another model (stretching), not 'purcell'" in run_cli(["sweep", path, "--out", other, "--quiet"], capsys, 2)
+    assert len(other.read_text().splitlines()) == 1  # left alone
