@@ -34,6 +34,7 @@ EPILOG_PLAN = (
     "  gaitopt plan problems/purcell_most_efficient.toml      (also fastest, free-stroke and [prescribed] gaits)\n"
     "exit code 0 when the gait is found and verified, 1 when planning fails, 2 for bad input"
 )
+EPILOG_SHOW = "examples:\n  gaitopt show lateral.json --plot lateral.png\n  gaitopt show lateral.json --animate lateral.gif\n"
 EPILOG_VERIFY = (
     "examples:\n  gaitopt verify lateral.json\n  gaitopt verify lateral.json --flow stokes --radius 0.02\n"
     "exit code 0 when the gait passes (always for --flow stokes, a comparison), 1 when it does not, 2 for bad input"
@@ -197,17 +198,45 @@ def _cmd_check(args: argparse.Namespace) -> int:
     return 0 if report.gait_controllable else 1
 
 
+def _figure_outputs(args: argparse.Namespace) -> list[tuple[str, str | None, tuple[str, ...] | None]]:
+    """The ``--plot`` and ``--animate`` outputs of a command, for :func:`check_outputs`."""
+    return [("--plot", args.plot, _figure_types() if args.plot else None), ("--animate", args.animate, None)]  # --animate: plot.check_animation_path
+
+
+def _write_figures(gait: Gait, plot_path: str | None, animation_path: str | None) -> list[str]:
+    """Write the summary figure and the animation asked for; the paths written."""
+    written = []
+    if plot_path or animation_path:
+        from . import plot
+
+        if plot_path:
+            plot.save_summary(gait, plot_path)
+            written.append(plot_path)
+        if animation_path:
+            plot.animate(gait, animation_path)
+            written.append(animation_path)
+    return written
+
+
+def _cmd_show(args: argparse.Namespace) -> int:
+    if not (args.plot or args.animate):
+        raise InputError("gaitopt show writes a figure: give --plot PNG, --animate GIF, or both")
+    check_outputs(_figure_outputs(args), inputs=[args.gait])
+    gait = Gait.load(args.gait)
+    written = _write_figures(gait, args.plot, args.animate)
+    print(gait.summary())
+    for path in written:
+        print(f"  wrote {path}")
+    return 0
+
+
 def _cmd_plan(args: argparse.Namespace) -> int:
     from .gait import Status
     from .problem_file import load_problem, solve_problem
 
     problem = load_problem(args.file)
     check_limit("threads", check_integer("--threads", args.threads, 1), where="--threads")
-    check_outputs(
-        [("--json", args.json, None), ("--plot", args.plot, _figure_types() if args.plot else None),
-         ("--animate", args.animate, None)],  # its type: plot.check_animation_path
-        inputs=[args.file],
-    )
+    check_outputs([("--json", args.json, None), *_figure_outputs(args)], inputs=[args.file])
     live = not args.quiet and problem.prescribed is None and args.threads == 1  # a prescribed gait runs no IPOPT; threads report no progress
     if not args.quiet:
         verb = "simulating" if problem.prescribed is not None else "planning"
@@ -229,15 +258,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     if args.json:
         gait.save(args.json)
         written.append(args.json)
-    if args.plot or args.animate:
-        from . import plot
-
-        if args.plot:
-            plot.save_summary(gait, args.plot)
-            written.append(args.plot)
-        if args.animate:
-            plot.animate(gait, args.animate)
-            written.append(args.animate)
+    written += _write_figures(gait, args.plot, args.animate)
     print(gait.summary())
     if problem.prescribed is None:
         print(_start_line(gait, problem.planner_options.get("start")))
@@ -482,6 +503,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--threads", type=int, default=1, metavar="N",
                    help="run up to N of the search's IPOPT starts at once (default 1; N > 1 shows no progress line)")
     p.set_defaults(func=_cmd_plan)
+
+    p = sub.add_parser("show", help="draw a saved gait: its summary figure and/or an animation", epilog=EPILOG_SHOW, formatter_class=raw)
+    p.add_argument("gait", help="gait JSON written by gaitopt plan --json or Gait.save")
+    p.add_argument("--plot", metavar="PNG", help="write the summary figure (as gaitopt plan --plot)")
+    p.add_argument("--animate", metavar="GIF", help="write an animation (.gif, or .mp4 with ffmpeg)")
+    p.set_defaults(func=_cmd_show)
 
     p = sub.add_parser("verify", help="re-integrate a saved gait and report its errors", epilog=EPILOG_VERIFY, formatter_class=raw)
     p.add_argument("gait", help="gait JSON written by gaitopt plan --json or Gait.save")

@@ -52,6 +52,15 @@ def test_plan_writes_plot_animation_and_json_then_verify(tmp_path, capsys):
     assert json.loads(js.read_text())["model"] == "purcell"
     assert main(["verify", str(js)]) == 0
     assert "PASSED" in capsys.readouterr().out
+    # a saved gait drawn again, without planning it (the summary figure and the animation)
+    png2, gif2 = tmp_path / "again.png", tmp_path / "again.gif"
+    assert main(["show", str(js), "--plot", str(png2), "--animate", str(gif2)]) == 0
+    out = capsys.readouterr().out
+    assert "status        optimal" in out and f"wrote {png2}" in out and not_blank(png2) and gif2.stat().st_size > 10_000
+    assert main(["show", str(js)]) == 2
+    assert "give --plot PNG, --animate GIF, or both" in capsys.readouterr().err
+    assert main(["show", str(js), "--plot", str(js)]) == 2  # never over the gait file
+    assert "cannot write a .json" in capsys.readouterr().err
 
 
 def test_plan_shows_progress_unless_quiet(capsys):
@@ -84,7 +93,7 @@ def test_failures_are_one_line_without_traceback(tmp_path, capsys):
     assert "outside the bounds" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("command", ["models", "brackets", "check", "plan", "verify", "experiments"])
+@pytest.mark.parametrize("command", ["models", "brackets", "check", "plan", "show", "verify", "experiments"])
 def test_help_has_examples(command, capsys):
     with pytest.raises(SystemExit) as info:
         main([command, "--help"])
