@@ -16,7 +16,7 @@ from .body import check_integer
 from .controllability import controllability
 from .errors import GaitoptError, InputError, PlanningError, UncontrollableError
 from .flow import Flow, FlowComparison
-from .gait import Gait
+from .gait import Gait, rounding_noise_to_zero
 from .limits import MAX_DPI, MAX_SHAPE_GRID, check_limit, check_model_scales
 from .options import DEFAULT_ENERGY_TOLERANCE, DEFAULT_TOLERANCE
 from .verification import DEFAULT_ATOL, DEFAULT_RTOL
@@ -461,8 +461,8 @@ def _cmd_shape_space(args: argparse.Namespace) -> int:
         print("  gait: a free stroke that does not return to its start shape (no CCF estimate: it is for closed loops)")
     elif gait is not None:
         est = space.estimate(gait)
-        print(f"  gait loop: CCF estimate ({', '.join(f'{c:+.4g}' for c in est.estimate)}), "
-              f"true ({', '.join(f'{c:+.4g}' for c in est.true)}), relative error {est.relative_error:.2g}"
+        print(f"  gait loop: CCF estimate ({', '.join(f'{c:+.4g}' for c in rounding_noise_to_zero(est.estimate))}), "
+              f"true ({', '.join(f'{c:+.4g}' for c in rounding_noise_to_zero(est.true))}), relative error {est.relative_error:.2g}"
               + (f" (projection, up to {est.off_slice:.2g} off the slice)" if est.off_slice else ""))
     shape_figure(space, args.figure, gait).savefig(args.plot, dpi=args.dpi)
     print(f"  wrote {args.plot}")

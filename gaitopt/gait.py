@@ -664,7 +664,7 @@ class Gait:
         """One line naming the gait: a gait (or free stroke) of its model to its target, or
         reaching a pose for the target-free objectives and prescribed gaits (no target was given)."""
         kind = "gait" if self.periodic else "free stroke"
-        pose = f"(x, y, theta) = ({', '.join(f'{c:.6g}' for c in _rounding_noise_to_zero(self.target))})"
+        pose = f"(x, y, theta) = ({', '.join(f'{c:.6g}' for c in rounding_noise_to_zero(self.target))})"
         return f"{kind} of {self.swimmer.name} {'to target' if self.has_target else 'reaching'} {pose}"
 
     def summary(self) -> str:
@@ -675,7 +675,7 @@ class Gait:
             f"  status        {self.status.value}",
             f"  objective     {self.objective}; energy {self.energy:.6g}, effort {self.effort:.6g} (over {self.cycles} cycle{'s' if self.cycles > 1 else ''})",
             f"  duration      T = {self.duration:.6g} per cycle, K = {self.cycles}",
-            f"  per cycle     displacement ({', '.join(f'{c:.6g}' for c in _rounding_noise_to_zero(self.cycle_displacement))}), speed {self.speed:.6g}, "
+            f"  per cycle     displacement ({', '.join(f'{c:.6g}' for c in rounding_noise_to_zero(self.cycle_displacement))}), speed {self.speed:.6g}, "
             f"efficiency {self.efficiency():.6g}, energy {self.energy_per_cycle:.6g}",
         ]
         if v is not None:
@@ -696,8 +696,14 @@ class Gait:
         return "\n".join(lines)
 
 
-def _rounding_noise_to_zero(v: np.ndarray) -> np.ndarray:
-    """``v`` with entries below 1e-12 of its largest set to 0 (for printing: -3.9e-33 is a 0)."""
+def rounding_noise_to_zero(v: np.ndarray) -> np.ndarray:
+    """``v`` with entries below 1e-12 of its largest set to 0 (for printing: -3.9e-33 is a 0).
+
+    Parameters
+    ----------
+    v
+        The numbers to print.
+    """
     v = np.asarray(v, float)
     return np.where(np.abs(v) <= 1e-12 * max(float(np.abs(v).max()), 1e-300), 0.0, v)
 
