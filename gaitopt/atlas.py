@@ -110,8 +110,11 @@ def figure(rows: Sequence[dict[str, Any]], *, value: str = "energy_per_distance"
         raise InputError("the results file has no rows")
     check_rows(rows)
     per_distance = value == "energy_per_distance"
-    keys = sorted({_panel_key(r) for r in rows}, key=_panel_order)
-    panels = {key: [r for r in rows if _panel_key(r) == key] for key in keys}
+    grouped: dict[tuple[Any, ...], list[dict[str, Any]]] = {}
+    for r in rows:  # one pass: the key of every row is computed once
+        grouped.setdefault(_panel_key(r), []).append(r)
+    keys = sorted(grouped, key=_panel_order)
+    panels = {key: grouped[key] for key in keys}
     turn_panels = {key for key, sel in panels.items() if per_distance and all(_is_turn(r) for r in sel)}
 
     def drawn(r: dict[str, Any], turns: bool) -> bool:

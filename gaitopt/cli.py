@@ -345,18 +345,19 @@ def _cmd_verify(args: argparse.Namespace) -> int:
     # record), so a prescribed gait simulated with tighter ones is integrated as it was; the
     # accepted errors are the record's only where they are stricter than the defaults (an
     # edited or loosely verified file does not loosen the check).
-    saved = gait.verification
-    chosen = {
-        "rtol": args.rtol if args.rtol is not None else saved.rtol if saved is not None else DEFAULT_RTOL,
-        "atol": args.atol if args.atol is not None else saved.atol if saved is not None else DEFAULT_ATOL,
-        "tolerance": args.tolerance if args.tolerance is not None else min(saved.tolerance, DEFAULT_TOLERANCE) if saved is not None else DEFAULT_TOLERANCE,
-        "energy_tolerance": min(saved.energy_tolerance, DEFAULT_ENERGY_TOLERANCE) if saved is not None else DEFAULT_ENERGY_TOLERANCE,
-    }
+    chosen: dict[str, float] = {}
     if args.flow == "stokes":  # the Stokes comparison has its own discretisation and no pass/fail tolerance
         given = [f"--{k}" for k in ("rtol", "atol", "tolerance") if getattr(args, k) is not None]
         if given:
             raise InputError(f"{', '.join(given)} applies only to --flow rft (the Stokes comparison reports its own discretisation errors)")
-        chosen = {}
+    else:
+        saved = gait.verification
+        chosen = {
+            "rtol": args.rtol if args.rtol is not None else saved.rtol if saved is not None else DEFAULT_RTOL,
+            "atol": args.atol if args.atol is not None else saved.atol if saved is not None else DEFAULT_ATOL,
+            "tolerance": args.tolerance if args.tolerance is not None else min(saved.tolerance, DEFAULT_TOLERANCE) if saved is not None else DEFAULT_TOLERANCE,
+            "energy_tolerance": min(saved.energy_tolerance, DEFAULT_ENERGY_TOLERANCE) if saved is not None else DEFAULT_ENERGY_TOLERANCE,
+        }
     v = verify(gait, flow=args.flow, radius=radius, **chosen)
     print(f"{gait.title()}, {gait.cycles} cycle(s)")
     if isinstance(v, FlowComparison):

@@ -546,11 +546,10 @@ class Planner:
         if solver.compile and problem.free_duration:
             raise InputError("compile=True needs a fixed duration; a free duration (objective 'time' or a range) uses CasADi's own derivatives")
         if solver.check_controllability:
-            report = controllability(problem.swimmer, at=problem.nominal_start, check_bounds=False)
-            if not report.gait_controllable and report.max_depth < lie.MAX_DEPTH:
-                # before refusing, the deepest brackets (seconds, and only here): the verdict is
-                # then not one of the default depth, which a user could not change for plan
-                report = controllability(problem.swimmer, at=problem.nominal_start, max_depth=lie.MAX_DEPTH, check_bounds=False)
+            # up to the deepest brackets: the search stops at the first depth that spans se(2), so
+            # only a model about to be refused pays for them, and its verdict is not one of a
+            # default depth that a user could not change for plan
+            report = controllability(problem.swimmer, at=problem.nominal_start, max_depth=lie.MAX_DEPTH, check_bounds=False)
             if not report.gait_controllable:
                 raise UncontrollableError(
                     f"{problem.swimmer.name} is not gait controllable at s0 = {tuple(round(float(v), 6) for v in problem.nominal_start)}: "
