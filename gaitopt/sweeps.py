@@ -584,7 +584,7 @@ def sweep(
         if resume:
             foreign = sorted({str(r.get("model")) for r in existing} - {spec.model})
             if foreign:  # appending would mix two sweeps in one file (their atlas could not tell them apart)
-                raise InputError(
+                raise ResultsFileError(
                     f"{out} holds results of another model ({', '.join(foreign)}), not {spec.model!r}: give another results "
                     "file, or overwrite this one (gaitopt sweep --restart; resume=False in the API)"
                 )
