@@ -410,6 +410,12 @@ class _Stage:
         )
 
 
+def _searches_every_loop(pb: PlanningProblem) -> bool:
+    """Whether the global search of a target-free problem solves every candidate loop: the efficiency, and the
+    displacement within an energy budget (the efficiency's dual: both optima are loops of any size)."""
+    return pb.objective == "efficiency" or (pb.objective == "displacement" and pb.max_energy is not None)
+
+
 def _cycle_target(pb: PlanningProblem, g_star: np.ndarray | None) -> np.ndarray:
     """The NLP's cycle displacement parameter ``g_c`` (zeros, unused, without a target)."""
     return np.zeros(3) if g_star is None else cycle_displacement(g_star, pb.cycles)
@@ -486,16 +492,17 @@ class Planner:
 
         * ``starts`` (default 4): number of starts solved on the full mesh (the best verified gait is returned):
           with the global search, the cheapest distinct minima of the coarse screen (those within
-          10% of the best); without it, the best-ranked bracket loops. The efficiency's search
-          solves every distinct forward loop whatever ``starts``.
+          10% of the best); without it, the best-ranked bracket loops. The search of the efficiency,
+          and of the displacement within ``max_energy``, solves every distinct forward loop whatever ``starts``.
         * ``search``: the global search of a solve without a warm start: ``"screen"`` (default:
           every candidate loop, and its images under the problem's symmetries and time reversal,
           solved on a coarse mesh of 12 intervals, :mod:`gaitopt._search`), ``"symmetric"`` (the
           screen of the target's symmetric counterparts too, mapped back; the gait's
           ``optimality`` says whether they agreed) or ``"none"`` (the former default). The
-          efficiency objective's search (either of the first two) solves every distinct
-          candidate loop that moves along the direction on the full mesh instead; the
-          displacement objective's starts are its best-ranked loops. When a screened search
+          efficiency objective's search (either of the first two), and the displacement's within
+          ``max_energy``, solve every distinct candidate loop that moves along the direction on
+          the full mesh instead; under a rate bound alone the displacement's starts are its
+          best-ranked loops. When a screened search
           to a target fails (no start converges, or its gait still fails verification after
           the refinements), it runs once more with every loop also run several times per
           cycle: a target beyond one stroke (measured: stretching to (0.8, 0, 0), which
@@ -733,15 +740,18 @@ class Planner:
             s0 = pb.nominal_start
             if pb.needs_target:
                 loops = guesses.ranked_loops(pb, s0, g_c, count)
-            elif self.options.search is Search.NONE or pb.objective != "efficiency" or refining:  # refining: the fallback, one loop
+            elif self.options.search is Search.NONE or not _searches_every_loop(pb) or refining:  # refining: the fallback, one loop
                 loops = guesses.objective_loops(pb, s0, count)
             else:
-                # The efficiency's global search: every distinct candidate loop that moves along the
-                # direction, on this mesh. Its optimum is a loop of any size, which the loops' ranking cannot foresee, and the
+                # The global search of the efficiency and of the displacement within an energy
+                # budget: every distinct candidate loop that moves along the direction, on this
+                # mesh. Their optima are loops of any size, which the loops' ranking cannot foresee, and the
                 # coarse screen cannot rank them either: these optima ride the bounds with kinks
                 # that 12 intervals do not resolve. Measured on the forward gaits (transverse pinned):
                 # stretching 0.128 against 0.118 from the 4 best-ranked loops (0.098 at best on
                 # N = 12), the 4-link swimmer 0.0744 against 0.0672; the other four models equal.
+                # Purcell's farthest gait within the energy of its most efficient one: 0.1356 (that
+                # gait, as it must be) from 2 of its 8 loops, 0.1188 from the 4 best-ranked (session 11).
                 # For the displacement under a rate bound all loops gained nothing on four models,
                 # at up to 6x the time.
                 loops = guesses.objective_loops(pb, s0, _search.ALL_LOOPS)
