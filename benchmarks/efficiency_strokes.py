@@ -34,6 +34,7 @@ import json
 import time
 from pathlib import Path
 
+import casadi as ca
 import numpy as np
 
 import gaitopt
@@ -131,6 +132,8 @@ def write(rows: list[dict]) -> None:
     head = " | ".join(f"E <= {k:g} E*" for k in BUDGETS)
     lines = [
         "# The most efficient forward gait against budgeted displacement plans",
+        "",
+        f"Run with casadi {ca.__version__} and numpy {np.__version__} (local optima can move with them).",
         "",
         "Command: `python benchmarks/efficiency_strokes.py`. T = 1, start at each model's reference shape,",
         "direction (1, 0, 0), transverse='zero', default parameters and bounds. The efficiency plan is the",

@@ -27,6 +27,7 @@ import json
 import time
 from pathlib import Path
 
+import casadi as ca
 import numpy as np
 
 import gaitopt
@@ -147,6 +148,8 @@ def write(rows: list[dict], fig: dict, speed: dict) -> None:
     OUT.mkdir(parents=True, exist_ok=True)
     lines = [
         "# The most efficient and the fastest forward gait of every model",
+        "",
+        f"Run with casadi {ca.__version__} and numpy {np.__version__} (local optima can move with them).",
         "",
         "Command: `python benchmarks/problem_forms.py`. T = 1, start at each model's reference shape, default",
         f"parameters and bounds; forward = direction (1, 0, 0) with transverse='zero'; fastest under |u_i| <= {RATE:g}.",
