@@ -144,3 +144,11 @@ def test_experiments_refuse_a_file_as_their_directory_before_running(tmp_path, c
 def test_shape_space_refuses_a_variable_fixed_twice(tmp_path, capsys, no_shape_space):
     argv = ["shape-space", "stretching", "--fixed", "gamma_minus=1", "--fixed", "gamma_minus=1.2", "--plot", tmp_path / "a.png"]
     assert "--fixed gamma_minus is given twice (1 and 1.2)" in run_cli(argv, capsys, 2)  # the last one silently won
+
+
+def test_shape_space_hints_at_degrees_for_a_fixed_angle_only(tmp_path, capsys):
+    """sigma = 90 is an angle given in degrees (its radian value lies inside the bounds); gamma_minus is a length."""
+    angle = run_cli(["shape-space", "stretching", "--fixed", "sigma=90", "--plot", tmp_path / "a.png"], capsys, 2)
+    assert "fixed sigma = 90 is outside its bounds" in angle and "90 degrees is 1.5708, which is inside" in angle
+    length = run_cli(["shape-space", "stretching", "--fixed", "gamma_minus=90", "--plot", tmp_path / "a.png"], capsys, 2)
+    assert "fixed gamma_minus = 90 is outside its bounds [0.5, 1.5]" in length and "degrees" not in length

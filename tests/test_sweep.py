@@ -222,3 +222,15 @@ def test_the_atlas_scales_pure_turns_apart_orders_panels_by_number_and_refuses_c
     with pytest.raises(errors.InputError, match=r"two rows for the target \(0.02, 0, 0\) of sliding differ"):
         atlas.figure([_atlas_row(0.02, 0.0, 1.0), _atlas_row(0.02, 0.0, 2.0)])
     assert atlas.figure([_atlas_row(0.02, 0.0, 1.0), _atlas_row(0.02, 0.0, 1.0)])  # a repeated task: the same value
+
+
+def test_a_one_value_atlas_axis_takes_the_other_axis_step_and_a_single_cell_its_own_size():
+    """A single y value drew a sliver one length unit wide beside targets 0.01 apart."""
+    from gaitopt import atlas
+
+    row_of_x = [_atlas_row(x, 0.0, 1.0 + x) for x in (0.01, 0.02, 0.03)]
+    edges = atlas.figure(row_of_x).axes[0].collections[0].get_coordinates()
+    np.testing.assert_allclose(edges[:, 0, 1], [-0.005, 0.005])  # y: the x step, centred on y = 0
+    one = atlas.figure([_atlas_row(0.04, 0.0, 2.0)]).axes[0].collections[0].get_coordinates()
+    np.testing.assert_allclose(one[0, :, 0], [0.02, 0.06])  # a single cell: as wide as its distance from the origin
+    np.testing.assert_allclose(one[:, 0, 1], [-0.02, 0.02])
