@@ -750,6 +750,8 @@ class Planner:
                 # that 12 intervals do not resolve. Measured on the forward gaits (transverse pinned):
                 # stretching 0.128 against 0.118 from the 4 best-ranked loops (0.098 at best on
                 # N = 12), the 4-link swimmer 0.0744 against 0.0672; the other four models equal.
+                # (With casadi 3.8.2 and numpy 2.4.6, session 11, both give stretching 0.118: its
+                # 0.128 was a narrow basin, reached from one loop only.)
                 # Purcell's farthest gait within the energy of its most efficient one: 0.1356 (that
                 # gait, as it must be) from 2 of its 8 loops, 0.1188 from the 4 best-ranked (session 11).
                 # For the displacement under a rate bound all loops gained nothing on four models,
