@@ -492,17 +492,19 @@ class Planner:
 
         * ``starts`` (default 4): number of starts solved on the full mesh (the best verified gait is returned):
           with the global search, the cheapest distinct minima of the coarse screen (those within
-          10% of the best); without it, the best-ranked bracket loops. The search of the efficiency,
-          and of the displacement within ``max_energy``, solves every distinct forward loop whatever ``starts``.
+          10% of the best); without it, the best-ranked bracket loops. The efficiency's search solves
+          every distinct forward loop, and the displacement's within ``max_energy`` every candidate loop,
+          whatever ``starts``.
         * ``search``: the global search of a solve without a warm start: ``"screen"`` (default:
           every candidate loop, and its images under the problem's symmetries and time reversal,
           solved on a coarse mesh of 12 intervals, :mod:`gaitopt._search`), ``"symmetric"`` (the
           screen of the target's symmetric counterparts too, mapped back; the gait's
           ``optimality`` says whether they agreed) or ``"none"`` (the former default). The
-          efficiency objective's search (either of the first two), and the displacement's within
-          ``max_energy``, solve every distinct candidate loop that moves along the direction on
-          the full mesh instead; under a rate bound alone the displacement's starts are its
-          best-ranked loops. When a screened search
+          efficiency objective's search (either of the first two) solves every distinct
+          candidate loop that moves along the direction on the full mesh instead, and the
+          displacement's within ``max_energy`` every candidate loop (backward ones included: two
+          of Purcell's found its optimum); under a rate bound alone the displacement's starts are
+          its best-ranked loops. When a screened search
           to a target fails (no start converges, or its gait still fails verification after
           the refinements), it runs once more with every loop also run several times per
           cycle: a target beyond one stroke (measured: stretching to (0.8, 0, 0), which
@@ -743,9 +745,9 @@ class Planner:
             elif self.options.search is Search.NONE or not _searches_every_loop(pb) or refining:  # refining: the fallback, one loop
                 loops = guesses.objective_loops(pb, s0, count)
             else:
-                # The global search of the efficiency and of the displacement within an energy
-                # budget: every distinct candidate loop that moves along the direction, on this
-                # mesh. Their optima are loops of any size, which the loops' ranking cannot foresee, and the
+                # The global search of the efficiency (every distinct candidate loop that moves
+                # along the direction) and of the displacement within an energy budget (every
+                # candidate loop), on this mesh. Their optima are loops of any size, which the loops' ranking cannot foresee, and the
                 # coarse screen cannot rank them either: these optima ride the bounds with kinks
                 # that 12 intervals do not resolve. Measured on the forward gaits (transverse pinned):
                 # stretching 0.128 against 0.118 from the 4 best-ranked loops (0.098 at best on
