@@ -86,6 +86,61 @@ class Loop:
         return np.concatenate([self.a.ravel() * self.radius, self.b.ravel() * self.radius, [self.folds]])
 
 
+@dataclass(frozen=True)
+class Stroke:
+    """An open stroke ``s(phi) = s0 + delta phi / (2 pi)``: the straight line from ``s0`` to ``s0 + delta``.
+
+    The guess of a free stroke with an open end (``end`` free or a shape), which moves at first
+    order, ``g ~ exp(A(s0) delta)``: the scallop theorem forbids net motion to closed paths only,
+    so a model that no loop moves (one shape variable) still swims by such a stroke. It has the
+    interface of :class:`Loop` that :func:`loop_nodes` and :func:`displacement` use.
+    """
+
+    label: str
+    delta: np.ndarray
+
+    def shape(self, s0: np.ndarray, phi: np.ndarray) -> np.ndarray:
+        return s0[None, :] + np.asarray(phi, float)[:, None] / (2 * np.pi) * self.delta[None, :]
+
+    def rate(self, phi: np.ndarray) -> np.ndarray:
+        return np.repeat(self.delta[None, :] / (2 * np.pi), np.size(phi), axis=0)
+
+
+def open_strokes(pb: PlanningProblem, s0: np.ndarray, g_c: np.ndarray | None) -> list[Stroke]:
+    """The straight strokes that start a free stroke with an open end (none for a closed one).
+
+    To an end shape: the line to it. With a free end: the shape change whose first-order motion
+    ``A(s0) delta`` best matches the target's ``log g_c`` (least squares), or, without a target,
+    climbs the maximised displacement fastest (``delta`` along ``A(s0)^T w``); scaled to stay
+    inside the bounds (at most 90% of the way to the nearest one along the line).
+    """
+    from .problem import EndCondition
+
+    if pb.periodic or pb.end is EndCondition.START:
+        return []
+    if pb.end is EndCondition.SHAPE:
+        return [Stroke("straight stroke to the end shape", np.asarray(pb.end_shape, float) - s0)]
+    A = pb.swimmer.connections(s0[None, :])[0]  # (3, n)
+    if pb.needs_target and g_c is not None:
+        delta = np.linalg.lstsq(A, se2.log(g_c), rcond=None)[0]
+        label = "straight stroke towards the target"
+    else:
+        w = np.array([1.0, 0.0, 0.0]) if pb.direction is None else np.asarray(pb.direction, float)
+        delta = A.T @ w
+        label = "straight stroke along the direction"
+    if not np.all(np.isfinite(delta)) or np.linalg.norm(delta) < 1e-14:
+        return []
+    lo, hi = np.asarray(pb.lower, float), np.asarray(pb.upper, float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        room = np.where(delta > 0, (hi - s0) / delta, np.where(delta < 0, (lo - s0) / delta, np.inf))
+    reach = float(np.min(room))  # the largest step along delta that stays inside
+    if pb.needs_target and g_c is not None:
+        scale = min(1.0, 0.9 * reach)  # the first-order step, unless it leaves the bounds
+    else:
+        scale = 0.9 * reach
+    return [Stroke(label, delta * scale)] if np.isfinite(scale) and scale > 0 else []
+
+
 def _room(pb: PlanningProblem, s0: np.ndarray) -> np.ndarray:
     room = np.minimum(s0 - pb.lower, pb.upper - s0)
     span = pb.upper - pb.lower

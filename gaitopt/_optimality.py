@@ -104,6 +104,8 @@ class OptimalityEvidence:
         """One line for people, e.g. ``screen of 17 loops: 2 local minima (0.8487, 1.067); symmetric counterparts not solved``."""
         if self.search == Search.NONE.value:
             head = f"no global search ({self.candidates} ranked loops)"
+        elif self.candidates == 0:  # one shape variable: no loops, only an open stroke's straight start
+            head = f"{self.search} of no loops (one shape variable; from the straight stroke)"
         else:
             head = f"{self.search} of {self.candidates} loops"
         energies = ", ".join(f"{e:.4g}" for e in self.energies[:4]) + (", ..." if len(self.energies) > 4 else "")

@@ -128,7 +128,26 @@ class Verification:
         data
             The dictionary.
         """
-        return cls(**{**data, "pose_error": tuple(float(e) for e in data["pose_error"])})
+        errors = data["pose_error"]
+        if not isinstance(errors, (list, tuple)) or len(errors) != 3:
+            raise TypeError(f"pose_error must be 3 numbers, got {errors!r}")
+        if not isinstance(data["passed"], bool):
+            raise TypeError(f"passed must be true or false, got {data['passed']!r}")
+        if not isinstance(data["integrator"], str):
+            raise TypeError(f"integrator must be a text, got {data['integrator']!r}")
+        # the errors may be NaN (a failed integration); the tolerances must be positive
+        tolerances = [k for k in ("rtol", "atol", "tolerance", "energy_tolerance") if k in data]
+        numbers = {k: _record_number(k, data[k], k in tolerances) for k in data if k not in ("pose_error", "passed", "integrator")}
+        return cls(**{**data, **numbers, "pose_error": tuple(_record_number("pose_error", e) for e in errors)})
+
+
+def _record_number(key: str, value: Any, positive: bool = False) -> float:
+    """A number of a saved record (``bool`` is not one); ``positive``: finite and above 0."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise TypeError(f"{key} must be a number, got {value!r}")
+    if positive and not (np.isfinite(value) and value > 0):
+        raise ValueError(f"{key} must be a positive finite number, got {value!r}")
+    return float(value)
 
 
 @dataclass(frozen=True)
@@ -490,6 +509,8 @@ class Gait:
                 f" ({r.starts} start{'s' if r.starts != 1 else ''}; best: {r.ipopt_status}, constraint violation "
                 f"{r.constraint_violation:.2e} after {r.iterations} iterations)"
             )
+            if self.has_target and not self.periodic:  # a free stroke has one cycle
+                remedy = remedy.replace("try more cycles, a longer duration", "try a longer duration")
             if not self.has_target:  # the status's remedy speaks of a target this problem does not have
                 keeps = "max_rate, max_energy and the shape bounds" if self.objective == "displacement" else "max_rate and the shape bounds"
                 remedy = f"check that {keeps} are not extreme (they keep the {self.objective} finite), or try more intervals"
@@ -680,7 +701,8 @@ class Gait:
         ]
         if v is not None:
             closure, value = self.closure(v)
-            lines.append(f"  verified      pose error {v.pose_error_norm:.2e}, {closure} {value}, energy rel. diff {v.energy_error:.1e} ({v.integrator})")
+            label = "verified     " if v.passed else "NOT verified "  # a prescribed gait keeps its status when it fails
+            lines.append(f"  {label} pose error {v.pose_error_norm:.2e}, {closure} {value}, energy rel. diff {v.energy_error:.1e} ({v.integrator})")
             if v.bounds_note():
                 lines.append(f"  bounds        {v.bounds_note()}")
         r = self.solver
@@ -693,7 +715,33 @@ class Gait:
             )
         if self.optimality is not None:
             lines.append(f"  optimality    {self.optimality.summary()}")
+        if self.status is Status.PRESCRIBED and self.failure():
+            lines.append(f"  FAILED        {self.failure()}")
         return "\n".join(lines)
+
+
+FAR_SPANS = 10.0  # how far (in spans of its bounds) a drawn gait's shape variable may lie beyond them
+
+
+def far_beyond_bounds(gait: Gait) -> str:
+    """Why ``gait`` cannot be drawn: a shape variable more than :data:`FAR_SPANS` spans beyond the
+    model's bounds (a garbage iterate, or a hand-edited file); empty when it can.
+
+    Parameters
+    ----------
+    gait
+        The gait.
+    """
+    sw = gait.swimmer
+    lo, hi = np.asarray(sw.lower, float), np.asarray(sw.upper, float)
+    for i, var in enumerate(sw.shape_names):
+        reach = gait.node_shapes[..., i]
+        if reach.min() < lo[i] - FAR_SPANS * (hi[i] - lo[i]) or reach.max() > hi[i] + FAR_SPANS * (hi[i] - lo[i]):
+            return (
+                f"the gait's {var} ranges over [{reach.min():g}, {reach.max():g}], more than {FAR_SPANS:g} spans beyond "
+                f"the model's bounds [{lo[i]:g}, {hi[i]:g}]"
+            )
+    return ""
 
 
 def rounding_noise_to_zero(v: np.ndarray) -> np.ndarray:
@@ -784,7 +832,7 @@ def check_gait_dict(data: Any, swimmer: Swimmer | None = None) -> dict[str, Any]
         status, or a swimmer other than the stored one.
     """
     from ._collocation import SCHEMES
-    from .limits import MAX_CYCLES, MAX_DEGREE, MAX_INTERVALS, MAX_REFINE
+    from .limits import MAX_CYCLES, MAX_DEGREE, MAX_INTERVALS, MAX_REFINE, check_duration
     from .problem import OBJECTIVES, Regularization
 
     if not isinstance(data, Mapping):
@@ -825,7 +873,7 @@ def check_gait_dict(data: Any, swimmer: Swimmer | None = None) -> dict[str, Any]
     cycles = _int(data, "cycles", 1, MAX_CYCLES)
     intervals = _int(data, "intervals", 1, MAX_INTERVALS * 3**MAX_REFINE)  # refined meshes grow (at most 3x each)
     degree = _int(data, "degree", 1, MAX_DEGREE)
-    duration = _real(data, "duration", positive=True)
+    duration = check_duration("gait key 'duration'", _real(data, "duration", positive=True))  # the planner's and simulate_gait's range
     energy, effort = _real(data, "energy", nonnegative=True), _real(data, "effort", nonnegative=True)
     objectives = OBJECTIVES + (PRESCRIBED_OBJECTIVE,)
     if data["objective"] not in objectives:

@@ -23,6 +23,7 @@ from .limits import MAX_DEGREE, check_limit
 from .ipopt_options import check_solver_options
 
 DEFAULT_TOLERANCE = 1e-6  # largest accepted verified pose error, loop closure and collocation disagreement
+DEFAULT_SHAPE_TOLERANCE = 1e-6  # a prescribed gait's polynomials against the user's s(t) (gaitopt.simulate_gait)
 # The recomputed energy differs from the collocation's by its quadrature error (at most
 # ~3e-5 relative on the shipped problems); a stored energy further off is wrong data (issue 16).
 DEFAULT_ENERGY_TOLERANCE = 1e-3
@@ -115,7 +116,8 @@ class SolverOptions:
         ``True`` prints every IPOPT iteration; a callable ``f(iteration, objective,
         infeasibility)`` receives them; ``False`` is silent.
     check_controllability
-        Refuse (``UncontrollableError``) a model that is not gait controllable at the start shape.
+        Refuse (``UncontrollableError``) a model that is not gait controllable at the start shape,
+        for a problem whose shape path is closed (periodic, or a free stroke back to its start).
     ipopt
         Extra IPOPT options (e.g. ``{"max_iter": 1000}``), checked before anything is built
         (:func:`gaitopt.ipopt_options.check_solver_options`); any IPOPT option is accepted, and

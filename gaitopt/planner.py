@@ -354,8 +354,8 @@ class _Stage:
         """The typed record of a run."""
         return StartReport(a.label, self.discretisation.intervals, a.status, a.iterations, a.objective, a.violation, a.converged)
 
-    def guess_from_loop(self, loop: guesses.Loop, s0: np.ndarray) -> np.ndarray:
-        """NLP vector of a bracket loop through ``s0``."""
+    def guess_from_loop(self, loop: guesses.Loop | guesses.Stroke, s0: np.ndarray) -> np.ndarray:
+        """NLP vector of a bracket loop (or an open stroke) from ``s0``."""
         tr = self.transcription
         shapes, poses = guesses.loop_nodes(self.problem, s0, loop, tr.node_times())
         return tr.pack(shapes, poses, self.problem.nominal_duration, s0)
@@ -482,7 +482,9 @@ class Planner:
           (``None``: ``|(x, y)|``), ``"zero"`` to pin its other components to 0, and an energy
           budget per cycle.
         * ``periodic``, ``end``: ``periodic=False`` plans a free stroke over one horizon T whose
-          end shape is ``end`` (a shape, ``"free"`` or ``"start"``).
+          end shape is ``end`` (a shape, ``"free"`` or ``"start"``). An open stroke (``end`` not
+          ``"start"``) first starts from the straight stroke (:func:`gaitopt._guesses.open_strokes`)
+          and is not refused for a model that is not gait controllable: it moves at first order.
 
         Discretisation (:class:`~gaitopt.options.Discretisation`): ``intervals`` N (default 40),
         ``degree`` d (default 3), ``scheme`` (``"legendre"``, the default, or ``"radau"``),
@@ -554,7 +556,9 @@ class Planner:
             raise InputError("discretisation must be a Discretisation and solver a SolverOptions")
         if solver.compile and problem.free_duration:
             raise InputError("compile=True needs a fixed duration; a free duration (objective 'time' or a range) uses CasADi's own derivatives")
-        if solver.check_controllability:
+        if solver.check_controllability and problem.end is EndCondition.START:
+            # a closed shape path (a periodic gait, or a free stroke back to its start shape); an
+            # open stroke moves at first order, where the scallop theorem does not reach
             # up to the deepest brackets: the search stops at the first depth that spans se(2), so
             # only a model about to be refused pays for them, and its verdict is not one of a
             # default depth that a user could not change for plan
@@ -641,6 +645,7 @@ class Planner:
         refinements = 0  # of this solve (the stage may be a refined mesh of an earlier one)
         strokes = False  # the second search, with repeated strokes (see _attempts)
         first = (stage, count, initial_guess)
+        loops_exist = self.problem.swimmer.n_shape > 1  # candidate loops pair two shape variables (none for the scallop)
         while True:
             # a failed re-solve on a refined mesh leaves the rest to the search with repeated strokes, when it will run
             second_search_follows = refinements > 0 and not strokes and screened is not None and self.problem.needs_target
@@ -650,7 +655,7 @@ class Planner:
             screened = screen if screen is not None else screened
             runs += [stage.report(a) for a in attempts]
             chosen = self._select(stage, attempts, g_star)
-            if chosen.status is not Status.OPTIMAL and not strokes and screened is not None and self.problem.needs_target and (
+            if chosen.status is not Status.OPTIMAL and not strokes and screened is not None and self.problem.needs_target and loops_exist and (
                 chosen.status is Status.NOT_CONVERGED or refinements >= self.options.refine
             ):
                 # The global search from single strokes failed: search again with every loop
@@ -723,6 +728,12 @@ class Planner:
             x0, lam_x, lam_g = self._warm_point(stage, g_c)
             attempts.append(stage.run(stage.warm_solver(objective_decade(stage.last.objective)), "warm start", x0, p, lam_x, lam_g))
             count -= 1
+        if not strokes and not refining and initial_guess is None:
+            # a free stroke with an open end moves at first order: the straight stroke first
+            # (the only start of a model that no loop moves, e.g. the scallop)
+            attempts += stage.run_all(
+                [(st.label, stage.guess_from_loop(st, pb.nominal_start)) for st in guesses.open_strokes(pb, pb.nominal_start, g_c)], p
+            )
         if count <= 0 and not any(a.converged for a in attempts) and fall_back:
             # The given or warm start failed: fall back on a loop from the brackets. Not when a
             # re-solve on a refined mesh failed and the search with repeated strokes follows
@@ -762,7 +773,7 @@ class Planner:
                 screen = ([], len(loops))
             attempts += stage.run_all([(loop.label, stage.guess_from_loop(loop, s0)) for loop in loops], p)
         if not attempts:  # issue 16: no loop from the brackets (e.g. the scallop, controllability unchecked)
-            raise PlanningError(f"no initial loop reaches towards {tuple(g_c)}: the brackets at s0 vanish (see gaitopt.controllability)")
+            raise PlanningError(f"no initial loop reaches towards ({', '.join(f'{float(v):g}' for v in g_c)}): the brackets at s0 vanish (see gaitopt.controllability)")
         return attempts, screen
 
     def _coarse_stage(self) -> _Stage:

@@ -18,7 +18,8 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from .body import Swimmer, shape_unit
-from .gait import Gait
+from .errors import InputError
+from .gait import Gait, far_beyond_bounds
 
 _DENSE = 400  # samples per cycle
 TIME_LABEL = "time t [τ]"
@@ -114,7 +115,13 @@ def draw_loop(ax: Any, points: np.ndarray, *, arrows: int = 4, color: Any = None
 def _title(gait: Gait) -> str:
     x, y, th = gait.target
     what = "target" if gait.has_target else "reaching"  # a target-free or prescribed gait had none
-    return f"{gait.swimmer.name}: {what} (x, y, θ) = ({x:.3g}, {y:.3g}, {th:.3g} rad), K = {gait.cycles}"
+    kind = "" if gait.periodic else "free stroke, "
+    return f"{gait.swimmer.name}: {kind}{what} (x, y, θ) = ({x:.3g}, {y:.3g}, {th:.3g} rad), K = {gait.cycles}"
+
+
+def _marks_label(gait: Gait) -> str:
+    """The legend entry of the poses marked after each cycle (a free stroke has one: its end)."""
+    return "cycle ends" if gait.periodic else "stroke end"
 
 
 def pose_label(gait: Gait) -> str:
@@ -239,7 +246,8 @@ def trajectory(gait: Gait, *, bodies: int = 6) -> Figure:
     ax = fig.add_subplot()
     _, s, _, g = _dense(gait)
     ends = gait.sample(np.arange(1, gait.cycles + 1) * gait.duration)[2]
-    draw_trajectory(ax, gait.swimmer, s, g, bodies=bodies, marks=ends, target=gait.target, target_label=pose_label(gait), times=_dense(gait)[0])
+    draw_trajectory(ax, gait.swimmer, s, g, bodies=bodies, marks=ends, marks_label=_marks_label(gait), target=gait.target,
+                    target_label=pose_label(gait), times=_dense(gait)[0])
     ax.set_title(_title(gait), fontsize=10)
     return fig
 
@@ -387,7 +395,13 @@ def summary(gait: Gait) -> Figure:
     ----------
     gait
         The gait to draw.
+
+    Raises
+    ------
+    InputError
+        A shape variable far beyond the model's bounds (:func:`gaitopt.gait.far_beyond_bounds`).
     """
+    _check_drawable(gait)
     sw = gait.swimmer
     t, s, u, g = _dense(gait)
     fig = Figure(figsize=(11.5, 7.5), layout="constrained")
@@ -397,7 +411,7 @@ def summary(gait: Gait) -> Figure:
     grid = fig.add_gridspec(len(groups) + 1, 2)
     ax = fig.add_subplot(grid[:, 0])
     ends = gait.sample(np.arange(1, gait.cycles + 1) * gait.duration)[2]
-    draw_trajectory(ax, sw, s, g, marks=ends, target=gait.target, target_label=pose_label(gait), times=t)
+    draw_trajectory(ax, sw, s, g, marks=ends, marks_label=_marks_label(gait), target=gait.target, target_label=pose_label(gait), times=t)
     ax.set_title("trajectory (body drawn at 6 instants)", fontsize=9)
     first = None
     for row, (unit, idx) in enumerate(groups.items()):
@@ -416,11 +430,18 @@ def summary(gait: Gait) -> Figure:
     ax2.set_ylabel(f"dissipated power u·M(s)u\n[{POWER_UNIT}]")
     ax2.grid(alpha=0.3)
     v = gait.verification
-    info = f"energy {gait.energy:.4g} {ENERGY_UNIT}" + (f", verified pose error {v.pose_error_norm:.1e}" if v is not None else "")
+    info = f"energy {gait.energy:.4g} {ENERGY_UNIT}" + (f", {'verified' if v.passed else 'verification FAILED,'} pose error {v.pose_error_norm:.1e}" if v is not None else "")
     ax2.set_title(info, fontsize=9)
     fig.suptitle(_title(gait), fontsize=11)
     fig.supxlabel(UNITS_NOTE, fontsize=7, color="0.35")
     return fig
+
+
+def _check_drawable(gait: Gait) -> None:
+    """Refuse a gait whose shapes no axis can hold (matplotlib fails on limits near 1e200)."""
+    why = far_beyond_bounds(gait)
+    if why:
+        raise InputError(f"cannot draw the gait: {why}")
 
 
 def save_summary(gait: Gait, path: str | Path, *, dpi: int = 110) -> Path:
@@ -546,10 +567,9 @@ def animate(gait: Gait, path: str | Path, *, frames: int | None = None, fps: int
     ------
     InputError
         An unknown suffix, ``frames < 2``, a non-positive ``fps`` or ``dpi``, or ``.mp4`` without ffmpeg
-        (:func:`check_animation_path`).
+        (:func:`check_animation_path`); a shape variable far beyond the model's bounds.
     """
-    from .errors import InputError
-
+    _check_drawable(gait)
     path = check_animation_path(path)
     if frames is None:
         frames = min(_FRAMES_PER_CYCLE * gait.cycles, _MAX_FRAMES)
@@ -579,8 +599,6 @@ def check_animation_path(path: str | Path) -> Path:
     InputError
         The suffix is neither ``.gif`` nor ``.mp4``, or it is ``.mp4`` and ffmpeg is not on PATH.
     """
-    from .errors import InputError
-
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix not in _MOVIE_SUFFIXES:

@@ -21,19 +21,21 @@ the user's ``s(t)``, measured between the nodes, must be below ``shape_tolerance
 
 from __future__ import annotations
 
+import contextlib
+import io
 from dataclasses import dataclass, replace
 from typing import Any, Callable, Sequence, Union
 
 import numpy as np
 
-from . import se2
+from . import _interrupt as interrupt, se2
 from ._collocation import basis
 from ._simulate import DEFAULT_ATOL, DEFAULT_RTOL, check_tolerance
 from .body import Swimmer, check_integer, check_positive, degrees_hint, real_array
 from .errors import InputError, ShapeBoundsError
 from .limits import check_duration, check_limit
 from .gait import PRESCRIBED_OBJECTIVE, Gait, Status
-from .options import DEFAULT_TOLERANCE, MAX_DEGREE
+from .options import DEFAULT_SHAPE_TOLERANCE, DEFAULT_TOLERANCE, MAX_DEGREE
 from .verification import _interval_integrator, verify
 
 SCHEME = "radau"  # the cycle's end t = T is a node: the gait's end pose is the integrated one
@@ -58,8 +60,12 @@ class Fourier:
 
     def __post_init__(self) -> None:
         mean = real_array("Fourier coefficients: mean", self.mean, "a list of numbers, one per shape variable").reshape(-1)
-        cos = np.atleast_2d(real_array("Fourier coefficients: cos", self.cos, "a (harmonics, shape variables) array of numbers"))
-        sin = np.atleast_2d(real_array("Fourier coefficients: sin", self.sin, "a (harmonics, shape variables) array of numbers"))
+        cos, sin = (
+            np.atleast_2d(real_array(f"Fourier coefficients: {name}", value, "a (harmonics, shape variables) array of numbers"))
+            for name, value in (("cos", self.cos), ("sin", self.sin))
+        )
+        # no harmonics, as an empty list (TOML's `cos = []`): a constant shape of mean's size
+        cos, sin = (a.reshape(0, mean.size) if a.size == 0 else a for a in (cos, sin))
         if cos.shape != sin.shape or cos.shape[1] != mean.size:
             raise InputError(
                 f"Fourier coefficients: cos and sin must both be (harmonics, {mean.size}) arrays, got {cos.shape} and {sin.shape}"
@@ -135,6 +141,8 @@ def _shape_function(sw: Swimmer, source: Any, duration: float, periodic: bool) -
                     value = source(float(ti))
                 except (TypeError, ValueError) as exc:
                     raise InputError(f"shapes(t) must return {n} numbers, failed at t = {ti:g}: {exc}") from None
+                if value is None:  # it would read as nan
+                    raise InputError(f"shapes(t) must return {n} numbers ({', '.join(sw.shape_names)}), got None at t = {ti:g}")
                 s = real_array(f"shapes(t) at t = {ti:g}", value, f"{n} numbers ({', '.join(sw.shape_names)})").reshape(-1)
                 if s.shape != (n,) or not np.all(np.isfinite(s)):
                     raise InputError(f"shapes(t) must return {n} finite numbers ({', '.join(sw.shape_names)}), got {s!r} at t = {ti:g}")
@@ -152,7 +160,7 @@ def _shape_function(sw: Swimmer, source: Any, duration: float, periodic: bool) -
         if gap > PERIODIC_RTOL * max(1.0, float(np.max(np.abs(samples)))):
             raise InputError(
                 f"the sampled gait is not periodic: its last sample differs from its first by {gap:.3g} "
-                "(samples are at t_j = j T / (m - 1), the last at T; pass periodic=False for a free stroke)"
+                "(samples are at t_j = j T / (m - 1), the last at T; periodic=False, periodic = false in [prescribed], for a free stroke)"
             )
         fourier = _fourier_from_samples(samples)
         return (lambda t: fourier.shapes(t, duration)), 0
@@ -221,7 +229,7 @@ def simulate_gait(
     periodic: bool = True,
     intervals: int = 64,
     degree: int = 4,
-    shape_tolerance: float = 1e-6,
+    shape_tolerance: float = DEFAULT_SHAPE_TOLERANCE,
     check_bounds: bool = True,
     verify_tolerance: float = DEFAULT_TOLERANCE,
     rtol: float = DEFAULT_RTOL,
@@ -262,7 +270,9 @@ def simulate_gait(
         A shape source of the wrong size or kind, a non-positive duration, ``cycles > 1``
         for a free stroke, ``cycles`` or ``intervals`` above :mod:`gaitopt.limits`, ``rtol``
         or ``atol`` outside (0, 1), a non-positive ``verify_tolerance``, a "periodic" gait
-        that does not close, or polynomials farther than ``shape_tolerance`` from ``s(t)``.
+        that does not close, polynomials farther than ``shape_tolerance`` from ``s(t)``, or
+        shapes where CVODES cannot integrate the model (singular or stiff there; with
+        ``check_bounds=False`` outside the bounds).
     ShapeBoundsError
         The gait leaves the model's shape bounds (with ``check_bounds``).
     """
@@ -273,6 +283,8 @@ def simulate_gait(
     rtol, atol = check_tolerance("rtol", rtol), check_tolerance("atol", atol)  # before the integrator sees them
     check_positive("verify_tolerance", verify_tolerance)
     cycles = check_cycles(cycles, periodic)
+    if not isinstance(check_bounds, (bool, np.bool_)):  # "no" would count as true
+        raise InputError(f"check_bounds must be True or False, got {check_bounds!r}")
     intervals, degree = (check_integer(k, v, 1) for k, v in (("intervals", intervals), ("degree", degree)))
     check_limit("intervals", intervals)  # the planner's limit: a simulation's time and memory grow with it
     if degree > MAX_DEGREE:
@@ -291,7 +303,7 @@ def simulate_gait(
     if periodic:
         gap = float(np.linalg.norm(nodes[-1, -1] - nodes[0, 0]))
         if gap > PERIODIC_RTOL * max(1.0, float(np.max(np.abs(nodes)))):
-            raise InputError(f"the gait is not periodic: |s(T) - s(0)| = {gap:.3g} (pass periodic=False for a free stroke)")
+            raise InputError(f"the gait is not periodic: |s(T) - s(0)| = {gap:.3g} (periodic=False, periodic = false in [prescribed], for a free stroke)")
         nodes[-1, -1] = nodes[0, 0]  # close it exactly
     # the dense polynomial against the user's s(t), between the nodes
     x = np.linspace(0.0, 1.0, 4 * d + 1)[1:-1]
@@ -305,7 +317,7 @@ def simulate_gait(
             if lo < sw.lower[i] - 1e-12 or hi > sw.upper[i] + 1e-12:
                 raise ShapeBoundsError(
                     f"the gait's {var} ranges over [{lo:g}, {hi:g}], outside the model's bounds [{sw.lower[i]:g}, {sw.upper[i]:g}] "
-                    "(the API's check_bounds=False simulates it anyway)" + degrees_hint(hi if hi > sw.upper[i] else lo, sw.lower[i], sw.upper[i], var)
+                    "(check_bounds=False, check_bounds = false in [prescribed], simulates it anyway)" + degrees_hint(hi if hi > sw.upper[i] else lo, sw.lower[i], sw.upper[i], var)
                     + _overshoot_note(shapes, periodic, i, sw.lower[i], sw.upper[i])
                 )
     interpolation_error = float(np.max(np.abs(poly - dense)))
@@ -319,9 +331,20 @@ def simulate_gait(
     state = np.concatenate([nodes[0, 0], np.zeros(3)])
     node_poses = np.zeros((N, d + 1, 3))
     energy = 0.0
+    chatter = io.StringIO()  # CasADi prints CVODES's complaints; the error reports them instead
     for k in range(N):
         node_poses[k, 0] = state[n:]
-        out = F(x0=state, p=nodes[k].T.ravel(order="F"))
+        try:
+            with contextlib.redirect_stdout(chatter), contextlib.redirect_stderr(chatter):
+                out = interrupt.call(F, x0=state, p=nodes[k].T.ravel(order="F"))  # Ctrl-C is a KeyboardInterrupt
+        except RuntimeError as exc:  # CVODES gave up: the model is singular or stiff at these shapes
+            text = str(exc).strip().splitlines()
+            raise InputError(
+                f"the gait cannot be simulated: CVODES gave up on t in [{mesh[k] * T:.6g}, {mesh[k + 1] * T:.6g}], where the "
+                f"shapes reach ({', '.join(f'{v:.4g}' for v in nodes[k, -1])}) ({text[-1][:200] if text else 'RuntimeError'}); "
+                "the model is singular or stiff there"
+                + (" (the shapes leave its bounds, where it need not be valid)" if not check_bounds else "")
+            ) from None
         xf = np.asarray(out["xf"])
         node_poses[k, 1:] = xf[n:, :].T
         state = xf[:, -1]

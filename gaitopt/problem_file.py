@@ -69,12 +69,12 @@ from typing import Any, Mapping
 import numpy as np
 
 from . import models
-from .body import Swimmer
+from .body import Swimmer, check_positive
 from .errors import InputError, ProblemFileError
 from .gait import Gait
 from .ipopt_options import check_solver_options
 from .limits import MAX_FILE_BYTES, MAX_LINKS, check_limit, check_model_scales, read_limited
-from .options import Discretisation, SolverOptions
+from .options import DEFAULT_SHAPE_TOLERANCE, DEFAULT_TOLERANCE, Discretisation, SolverOptions
 from ._arithmetic import CONSTANTS, parse_number
 from ._simulate import DEFAULT_ATOL, DEFAULT_RTOL
 from .planner import Planner
@@ -141,6 +141,9 @@ PRESCRIBED = (
     Key("samples", "list of lists", "instead of mean, cos, sin: shapes at t_j = j T / (m - 1), j = 0 .. m - 1", "-", "samples = [[0, 0], [0.3, 0], [0, 0]]"),
     Key("rtol", NUMBER, "relative tolerance of the simulation and its verification (CVODES), in (0, 1)", f"{DEFAULT_RTOL:g}", "rtol = 1e-12"),
     Key("atol", NUMBER, "absolute tolerance of the simulation and its verification (CVODES), in (0, 1)", f"{DEFAULT_ATOL:g}", "atol = 1e-13"),
+    Key("shape_tolerance", NUMBER, "largest accepted distance between the gait's polynomials and s(t)", f"{DEFAULT_SHAPE_TOLERANCE:g}", "shape_tolerance = 1e-5"),
+    Key("verify_tolerance", NUMBER, "tolerance of the verification's pose and loop-closure errors", f"{DEFAULT_TOLERANCE:g}", "verify_tolerance = 1e-5"),
+    Key("check_bounds", "boolean", "refuse shapes outside the model's bounds (false: simulate them; the verification then fails)", "true", "check_bounds = false"),
 )
 DISCRETISATION = (
     Key("intervals", "integer", "collocation intervals N per cycle", None, "intervals = 60"),
@@ -559,18 +562,22 @@ def _prescribed_problem(
     kw: dict[str, Any] = {"duration": number_in_file(p, table["duration"], "prescribed.duration", variables)}
     if "cycles" in table:
         kw["cycles"] = _integer(p, table["cycles"], "prescribed.cycles")
-    for key in ("rtol", "atol"):
+    for key in ("rtol", "atol", "shape_tolerance", "verify_tolerance"):
         if key in table:
             kw[key] = number_in_file(p, table[key], f"prescribed.{key}", variables)
-    if "periodic" in table:
-        if not isinstance(table["periodic"], bool):
-            raise file_error(p, f"prescribed.periodic must be true or false, got {table['periodic']!r}")
-        kw["periodic"] = table["periodic"]
+    for key in ("periodic", "check_bounds"):
+        if key in table:
+            if not isinstance(table[key], bool):
+                raise file_error(p, f"prescribed.{key} must be true or false, got {table[key]!r}")
+            kw[key] = table[key]
     try:  # simulate_gait's own checks, at load
         check_cycles(kw.get("cycles", 1), kw.get("periodic", True))
         for key in ("rtol", "atol"):
             if key in kw:
                 check_tolerance(key, kw[key])
+        for key in ("shape_tolerance", "verify_tolerance"):
+            if key in kw:
+                check_positive(key, kw[key])
     except InputError as exc:
         raise file_error(p, f"[prescribed]: {exc}") from None
     if ("samples" in table) == any(k in table for k in ("mean", "cos", "sin")):

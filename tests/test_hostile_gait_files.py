@@ -86,6 +86,12 @@ BAD_VALUES = [
     ("verification", {"passed": "yes", "colour": 1}, "'verification' must be an object with keys among"),
     ("verification", {"pose_error": 1}, "'verification' is malformed"),
     ("extra", 1, "unknown gait key 'extra'"),
+    # session 11's review: the verification record's fields were barely checked ("passed": "no" counted as passed)
+    ("verification", ("tolerance", "x"), "'verification' is malformed: tolerance must be a number, got 'x'"),
+    ("verification", ("passed", "no"), "'verification' is malformed: passed must be true or false, got 'no'"),
+    ("verification", ("rtol", -1), "'verification' is malformed: rtol must be a positive finite number, got -1"),
+    ("verification", ("pose_error", [1]), "'verification' is malformed: pose_error must be 3 numbers, got [1]"),
+    ("duration", 1e-300, "gait key 'duration' = 1e-300 is outside [1e-06, 1e+06]"),
 ]
 
 
@@ -101,6 +107,8 @@ def test_a_bad_value_is_named(saved, tmp_path, capsys, key, value, message):
         value = [0.0, math.nan] + data[key][2:]
     elif value == "decreasing":
         value = data[key][::-1]
+    elif key == "verification" and isinstance(value, tuple):
+        value = {**data[key], value[0]: value[1]}
     path = dump(tmp_path, changed(data, key, value))
     with pytest.raises(errors.InputError) as info:
         Gait.load(path)
@@ -216,3 +224,14 @@ def test_a_garbage_iterate_fails_verification_without_an_exception(saved):
     data["node_shapes"] = (np.asarray(data["node_shapes"]) * 1e9).tolist()
     v = verify(Gait.from_dict(data))
     assert not v.passed
+
+
+def test_show_refuses_a_gait_far_beyond_its_bounds_before_drawing(saved, tmp_path, capsys):
+    """A hand-edited shape of 1e200 loaded (a garbage iterate is a gait too) and crashed matplotlib in `gaitopt show`."""
+    data = json.loads(json.dumps(saved))
+    data["node_shapes"][3][1][0] = 1e200
+    path = dump(tmp_path, data)
+    message = run_cli(["show", path, "--plot", tmp_path / "g.png"], capsys, 2)
+    assert "cannot draw the gait: the gait's alpha_1 ranges over" in message and "1e+200], more than 10 spans beyond" in message
+    assert not (tmp_path / "g.png").exists()
+    assert not verify(Gait.load(path)).passed  # it still loads and fails its verification

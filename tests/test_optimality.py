@@ -122,6 +122,7 @@ def test_tiny_targets_approach_the_small_loop_optimum(library):
     assert dev[-1] < 0.07, ratios
 
 
+@pytest.mark.slow  # 6-10 s; the default suite's 5-minute budget (session 11)
 def test_symmetry_pass_makes_mirror_cells_agree(tmp_path):
     # two mirror-image cells; one row is made worse by hand (as a warm-start chain can leave it):
     # the pass re-solves from the other cell's gait, mirrored, and the two agree again

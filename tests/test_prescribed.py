@@ -183,3 +183,42 @@ def test_samples_inside_the_bounds_whose_curve_overshoots_are_told_why():
     with pytest.raises(errors.ShapeBoundsError) as info:
         simulate_gait(models.purcell(), corners * [1.5, 1.0], 1.0)  # a sample itself outside
     assert "overshoots" not in str(info.value)
+
+
+def test_a_failed_prescribed_gait_says_so_in_its_summary_and_figure():
+    """Its status stays "prescribed"; the summary and the figure printed "verified" anyway."""
+    from gaitopt import plot
+
+    circle = Fourier([0.0, 0.0], [[0.3, 0.0]], [[0.0, 0.3]])
+    failed = simulate_gait(models.purcell(), circle, 1.0, verify_tolerance=1e-14, intervals=16)
+    text = failed.summary()
+    assert "NOT verified  pose error" in text and "FAILED        the prescribed gait failed its verification" in text
+    assert "verification FAILED, pose error" in plot.summary(failed).axes[-1].get_title()
+    passed = simulate_gait(models.purcell(), circle, 1.0, intervals=16)
+    assert "  verified      pose error" in passed.summary() and "FAILED" not in passed.summary()
+    assert ", verified pose error" in plot.summary(passed).axes[-1].get_title()
+
+
+def test_shapes_where_cvodes_gives_up_are_an_input_error_naming_the_time():
+    """Outside the bounds (check_bounds=False) the growing model turns singular: a raw CasADi RuntimeError before."""
+    sw = models.growing()
+    s0 = np.asarray(sw.reference_shape)
+
+    def through_a_singularity(t):
+        return s0 + [0.05 * np.cos(2 * np.pi * t), 4 * np.sin(2 * np.pi * t), 0.05 * np.cos(2 * np.pi * t)]
+
+    with pytest.raises(errors.InputError, match=r"cannot be simulated: CVODES gave up on t in \[.*\].*leave its bounds"):
+        simulate_gait(sw, through_a_singularity, 1.0, check_bounds=False)
+
+
+def test_check_bounds_must_be_a_boolean():
+    with pytest.raises(errors.InputError, match="check_bounds must be True or False, got 'no'"):
+        simulate_gait(models.purcell(), Fourier([0.0, 0.0], [[0.3, 0.0]], [[0.0, 0.3]]), 1.0, check_bounds="no")
+
+
+def test_no_harmonics_from_plain_lists_and_a_callable_returning_none():
+    """`Fourier(mean, [], [])` (TOML's `cos = []`) was refused as shape (1, 0); None read as nan."""
+    still = Fourier([0.1, 0.2], [], [])
+    assert still.cos.shape == (0, 2) and np.allclose(still.shapes(np.array([0.0, 0.3]), 1.0), [[0.1, 0.2], [0.1, 0.2]])
+    with pytest.raises(errors.InputError, match="must return 2 numbers \\(alpha_1, alpha_2\\), got None at t = 0"):
+        simulate_gait(models.purcell(), lambda t: None, 1.0)

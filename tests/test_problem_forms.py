@@ -444,3 +444,43 @@ def test_a_tiny_gait_keeps_its_efficiency_whatever_the_accepted_tolerance():
     d = float(np.hypot(*g.cycle_displacement[:2]))
     assert 1e-9 < d < 1e-3
     assert g.efficiency() == pytest.approx(d / np.sqrt(g.energy_per_cycle * g.duration), rel=1e-12)
+
+
+def test_prescribed_files_take_the_tolerances_and_bound_check_their_messages_advise(tmp_path):
+    """The messages advised a larger shape_tolerance, check_bounds=False and verify_tolerance, which [prescribed] lacked."""
+    from gaitopt import load_problem, solve_problem
+
+    base = PURCELL + '[prescribed]\nduration = 1.0\nmean = [0.0, 0.0]\ncos = [[3.0, 0.0]]\nsin = [[0.0, 0.3]]\n'
+    path = tmp_path / "wide.toml"
+    path.write_text(base + "check_bounds = false\nshape_tolerance = 1e-5\nverify_tolerance = 1e-5\n")
+    kw = load_problem(path).prescribed
+    assert (kw["check_bounds"], kw["shape_tolerance"], kw["verify_tolerance"]) == (False, 1e-5, 1e-5)
+    gait = solve_problem(path)  # outside the bounds: simulated, and its verification fails there
+    assert gait.status is Status.PRESCRIBED and not gait.verification.passed and "leave the model's bounds" in gait.failure()
+    for line, words in (("check_bounds = \"no\"\n", "prescribed.check_bounds must be true or false"),
+                        ("shape_tolerance = -1\n", "shape_tolerance must be a positive")):
+        path.write_text(base + line)
+        with pytest.raises(errors.ProblemFileError, match=words):
+            load_problem(path)
+
+
+def test_an_open_free_stroke_of_the_scallop_swims_as_its_path_independent_displacement_says():
+    """The scallop theorem forbids net motion to closed paths only: with one shape variable the
+    displacement of an open stroke depends on its end shapes alone (x = int A ds is exact), so the
+    straight stroke between the plan's end shapes must reach the same pose."""
+    sw = models.scallop()
+    gait = plan(sw, (0.01, 0.0, 0.0), periodic=False, end="free")
+    assert gait.status is Status.OPTIMAL and gait.verification.passed
+    s0, s1 = (float(v) for v in gait.sample(np.array([0.0, gait.duration]))[0][:, 0])
+    straight = simulate_gait(sw, lambda t: [s0 + (s1 - s0) * t], 1.0, periodic=False)
+    np.testing.assert_allclose(straight.target, gait.target, atol=1e-8)
+    assert "of no loops (one shape variable; from the straight stroke)" in gait.optimality.summary()
+    from gaitopt import plot
+
+    fig = plot.summary(gait)
+    assert "free stroke, target" in fig.get_suptitle()
+    assert "stroke end" in [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+    farthest = plan(sw, None, objective="displacement", direction=FORWARD, periodic=False, end="free", max_rate=1.0)
+    assert farthest.status is Status.OPTIMAL and farthest.cycle_displacement[0] > 0.1
+    with pytest.raises(errors.UncontrollableError, match="not gait controllable"):  # back to its start: a closed path
+        plan(sw, (0.01, 0.0, 0.0), periodic=False, end="start")

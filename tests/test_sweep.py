@@ -63,6 +63,7 @@ def test_serial_sweep(serial):
     assert {(r["x"], r["y"]) for r in rows} == {(x, y) for x in (0.01, 0.02) for y in (-0.005, 0.005)}
 
 
+@pytest.mark.slow  # 6-10 s; the default suite's 5-minute budget (session 11)
 def test_process_pool_gives_the_same_results(serial, spec_file, tmp_path):
     with ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn")) as pool:
         res = sweep(spec_file, out=tmp_path / "pool.jsonl", executor=pool, progress=False)
