@@ -483,7 +483,7 @@ class Planner:
           budget per cycle.
         * ``periodic``, ``end``: ``periodic=False`` plans a free stroke over one horizon T whose
           end shape is ``end`` (a shape, ``"free"`` or ``"start"``). An open stroke (``end`` not
-          ``"start"``) first starts from the straight stroke (:func:`gaitopt._guesses.open_strokes`)
+          ``"start"``) first starts from the straight stroke (:func:`gaitopt._guesses.open_strokes`, one of ``starts``)
           and is not refused for a model that is not gait controllable: it moves at first order.
 
         Discretisation (:class:`~gaitopt.options.Discretisation`): ``intervals`` N (default 40),
@@ -729,11 +729,11 @@ class Planner:
             attempts.append(stage.run(stage.warm_solver(objective_decade(stage.last.objective)), "warm start", x0, p, lam_x, lam_g))
             count -= 1
         if not strokes and not refining and initial_guess is None:
-            # a free stroke with an open end moves at first order: the straight stroke first
-            # (the only start of a model that no loop moves, e.g. the scallop)
-            attempts += stage.run_all(
-                [(st.label, stage.guess_from_loop(st, pb.nominal_start)) for st in guesses.open_strokes(pb, pb.nominal_start, g_c)], p
-            )
+            # a free stroke with an open end moves at first order: the straight stroke is its first
+            # start, one of ``count`` (the only start of a model that no loop moves, e.g. the scallop)
+            straight = guesses.open_strokes(pb, pb.nominal_start, g_c)
+            attempts += stage.run_all([(st.label, stage.guess_from_loop(st, pb.nominal_start)) for st in straight], p)
+            count = max(count - len(straight), 0)
         if count <= 0 and not any(a.converged for a in attempts) and fall_back:
             # The given or warm start failed: fall back on a loop from the brackets. Not when a
             # re-solve on a refined mesh failed and the search with repeated strokes follows
