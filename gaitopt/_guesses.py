@@ -34,6 +34,7 @@ _STEPS = 96  # Lie-group midpoint steps of the cheap simulation (a guess needs ~
 _MAX_RADIUS = 0.45  # in units of the room to the nearest bound; 0.5 touches it
 MAX_STROKES = 4  # the most strokes per cycle of a repeated candidate loop (ranked_loops)
 ELLIPSE_LABEL = "ellipse(least-squares areas)"  # the one candidate made for the target's direction
+STRAIGHT_LABEL = "straight stroke"  # the start of every open free stroke's label (open_strokes)
 
 
 @dataclass(frozen=True)
@@ -110,24 +111,29 @@ def open_strokes(pb: PlanningProblem, s0: np.ndarray, g_c: np.ndarray | None) ->
     """The straight strokes that start a free stroke with an open end (none for a closed one).
 
     To an end shape: the line to it. With a free end: the shape change whose first-order motion
-    ``A(s0) delta`` best matches the target's ``log g_c`` (least squares), or, without a target,
-    climbs the maximised displacement fastest (``delta`` along ``A(s0)^T w``); scaled to stay
-    inside the bounds (at most 90% of the way to the nearest one along the line).
+    ``A(s0) delta`` best matches the target's ``log g_c`` (least squares, rows weighted by the
+    model's pose scale as the loops' ranking is), or, without a target, climbs the maximised
+    displacement fastest (``delta`` along ``A(s0)^T w``; without a direction, along the x or y row
+    of ``A``, the larger); scaled to stay inside the bounds (at most 90% of the way to the nearest
+    one along the line).
     """
     from .problem import EndCondition
 
     if pb.periodic or pb.end is EndCondition.START:
         return []
     if pb.end is EndCondition.SHAPE:
-        return [Stroke("straight stroke to the end shape", np.asarray(pb.end_shape, float) - s0)]
+        delta = np.asarray(pb.end_shape, float) - s0
+        return [Stroke(f"{STRAIGHT_LABEL} to the end shape", delta)] if np.linalg.norm(delta) > 1e-14 else []
     A = pb.swimmer.connections(s0[None, :])[0]  # (3, n)
     if pb.needs_target and g_c is not None:
-        delta = np.linalg.lstsq(A, se2.log(g_c), rcond=None)[0]
-        label = "straight stroke towards the target"
+        delta = np.linalg.lstsq(_normalised(pb, A.T).T, _normalised(pb, se2.log(g_c)), rcond=None)[0]
+        label = f"{STRAIGHT_LABEL} towards the target"
     else:
-        w = np.array([1.0, 0.0, 0.0]) if pb.direction is None else np.asarray(pb.direction, float)
-        delta = A.T @ w
-        label = "straight stroke along the direction"
+        if pb.direction is None:  # |(x, y)|: either way in the plane
+            delta = A[int(np.argmax(np.linalg.norm(A[:2], axis=1)))]
+        else:
+            delta = A.T @ np.asarray(pb.direction, float)
+        label = f"{STRAIGHT_LABEL} along the direction"
     if not np.all(np.isfinite(delta)) or np.linalg.norm(delta) < 1e-14:
         return []
     lo, hi = np.asarray(pb.lower, float), np.asarray(pb.upper, float)

@@ -2,8 +2,8 @@
 
 IPOPT returns local minima. The planner's global search (:mod:`gaitopt._search`) solves
 every candidate loop cheaply on a coarse mesh and refines the best few (for the efficiency
-objective: every distinct forward loop on the full mesh; for the displacement, its best-ranked
-loops); the evidence records how many distinct
+objective: every distinct forward loop on the full mesh; for the displacement, every loop within
+an energy budget and its best-ranked loops under a rate bound alone); the evidence records how many distinct
 local optima it met and their energies (or maximised values), so a user can see how
 contested the answer was, and, where the symmetric counterparts of the target were
 solved, whether they agreed.
@@ -19,7 +19,7 @@ from typing import Any, Mapping
 class Search(str, Enum):
     """The planner's global search (``Planner(search=...)``)."""
 
-    SCREEN = "screen"  # every candidate loop on a coarse mesh, the best few refined (default); the efficiency: every forward loop on the full mesh
+    SCREEN = "screen"  # every candidate loop on a coarse mesh, the best few refined (default); the efficiency, the displacement within max_energy: every loop on the full mesh
     SYMMETRIC = "symmetric"  # the screen, plus the symmetric counterparts of the target, mapped back (as SCREEN without a target)
     NONE = "none"  # the ``starts`` best-ranked loops on the full mesh only
 
@@ -34,8 +34,9 @@ class OptimalityEvidence:
         The search that ran (:class:`Search` value).
     candidates
         Candidate loops tried (on the coarse mesh for the screen of a target; on the full mesh
-        for the target-free objectives: every distinct forward loop for the efficiency, the
-        best-ranked ones for the displacement).
+        for the target-free objectives: every distinct forward loop for the efficiency, every
+        loop for the displacement within ``max_energy``, the best-ranked ones under a rate
+        bound alone).
     local_optima
         Distinct local optima found (values differing by more than 0.1%).
     energies
@@ -53,6 +54,8 @@ class OptimalityEvidence:
         ``None`` where none were solved.
     counterparts
         Labels of the counterparts solved (e.g. ``"mirror"``, ``"reversal"``).
+    straight
+        Straight-stroke starts among the runs (an open free stroke's, :func:`gaitopt._guesses.open_strokes`).
     quantity
         What ``energies`` holds: ``"energy"`` (the objective of a target), or the maximised
         ``"displacement"`` or ``"efficiency"``.
@@ -66,6 +69,7 @@ class OptimalityEvidence:
     symmetric_agree: bool | None = None
     counterparts: tuple[str, ...] = ()
     quantity: str = "energy"
+    straight: int = 0
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dictionary (see :meth:`from_dict`)."""
@@ -78,6 +82,7 @@ class OptimalityEvidence:
             "symmetric_agree": self.symmetric_agree,
             "counterparts": list(self.counterparts),
             "quantity": self.quantity,
+            "straight": self.straight,
         }
 
     @classmethod
@@ -98,16 +103,17 @@ class OptimalityEvidence:
             symmetric_agree=None if data.get("symmetric_agree") is None else bool(data["symmetric_agree"]),
             counterparts=tuple(str(c) for c in data.get("counterparts", ())),
             quantity=str(data.get("quantity", "energy")),
+            straight=int(data.get("straight", 0)),
         )
 
     def summary(self) -> str:
         """One line for people, e.g. ``screen of 17 loops: 2 local minima (0.8487, 1.067); symmetric counterparts not solved``."""
         if self.search == Search.NONE.value:
             head = f"no global search ({self.candidates} ranked loops)"
-        elif self.candidates == 0:  # one shape variable: no loops, only an open stroke's straight start
-            head = f"{self.search} of no loops (one shape variable; from the straight stroke)"
         else:
-            head = f"{self.search} of {self.candidates} loops"
+            head = f"{self.search} of {self.candidates or 'no'} loops"
+        if self.straight:
+            head += " and the straight stroke"
         energies = ", ".join(f"{e:.4g}" for e in self.energies[:4]) + (", ..." if len(self.energies) > 4 else "")
         if self.quantity != "energy":  # a maximised objective: no target, so no counterparts
             return f"{head}: {self.local_optima} local optim{'um' if self.local_optima == 1 else 'a'} of the {self.quantity} ({energies})"

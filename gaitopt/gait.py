@@ -27,6 +27,9 @@ PRESCRIBED_OBJECTIVE = "prescribed"  # the objective of a user-given gait (gaito
 _OLD_FORMATS = ("gaitopt.gait/1",)  # read as well: the same gait, with solver statistics as a loose mapping
 
 
+_MORE_CYCLES = "more cycles, "  # a remedy of NOT_CONVERGED that a free stroke (one cycle) cannot take
+
+
 class Status(str, Enum):
     """Outcome of a planning run; each member carries its ``message`` and what to try (``remedy``)."""
 
@@ -44,7 +47,7 @@ class Status(str, Enum):
     NOT_CONVERGED = (
         "not_converged",
         "IPOPT did not converge from any start (the gait is the least infeasible iterate)",
-        "the target may be out of reach; try more cycles, a longer duration, wider bounds or rate bounds, or more intervals",
+        f"the target may be out of reach; try {_MORE_CYCLES}a longer duration, wider bounds or rate bounds, or more intervals",
     )
     VERIFICATION_FAILED = (
         "verification_failed",
@@ -135,19 +138,14 @@ class Verification:
             raise TypeError(f"passed must be true or false, got {data['passed']!r}")
         if not isinstance(data["integrator"], str):
             raise TypeError(f"integrator must be a text, got {data['integrator']!r}")
-        # the errors may be NaN (a failed integration); the tolerances must be positive
-        tolerances = [k for k in ("rtol", "atol", "tolerance", "energy_tolerance") if k in data]
-        numbers = {k: _record_number(k, data[k], k in tolerances) for k in data if k not in ("pose_error", "passed", "integrator")}
-        return cls(**{**data, **numbers, "pose_error": tuple(_record_number("pose_error", e) for e in errors)})
-
-
-def _record_number(key: str, value: Any, positive: bool = False) -> float:
-    """A number of a saved record (``bool`` is not one); ``positive``: finite and above 0."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise TypeError(f"{key} must be a number, got {value!r}")
-    if positive and not (np.isfinite(value) and value > 0):
-        raise ValueError(f"{key} must be a positive finite number, got {value!r}")
-    return float(value)
+        # the errors are non-negative or NaN (a failed integration); the tolerances positive
+        tolerances = ("rtol", "atol", "tolerance", "energy_tolerance")
+        numbers = {
+            k: _real(data, k, where="verification field", **({"positive": True} if k in tolerances else {"nonnegative": True, "allow_nan": True}))
+            for k in data if k not in ("pose_error", "passed", "integrator")
+        }
+        pose_error = tuple(_real({"pose_error": e}, "pose_error", where="verification field", allow_nan=True) for e in errors)
+        return cls(**{**data, **numbers, "pose_error": pose_error})
 
 
 @dataclass(frozen=True)
@@ -159,7 +157,8 @@ class StartReport:
     label
         Where it started: ``"warm start"``, ``"given gait"``, ``"refined mesh"`` or ``"refined mesh,
         default barrier"`` (a re-solve from the gait that failed verification on a coarser
-        mesh, with a monotone barrier or IPOPT's default one) or a loop's label.
+        mesh, with a monotone barrier or IPOPT's default one), a loop's label, or an open free
+        stroke's straight start (``"straight stroke ..."``).
     intervals
         Number of mesh intervals it was solved on.
     ipopt_status
@@ -510,7 +509,7 @@ class Gait:
                 f"{r.constraint_violation:.2e} after {r.iterations} iterations)"
             )
             if self.has_target and not self.periodic:  # a free stroke has one cycle
-                remedy = remedy.replace("try more cycles, a longer duration", "try a longer duration")
+                remedy = remedy.replace(_MORE_CYCLES, "")
             if not self.has_target:  # the status's remedy speaks of a target this problem does not have
                 keeps = "max_rate, max_energy and the shape bounds" if self.objective == "displacement" else "max_rate and the shape bounds"
                 remedy = f"check that {keeps} are not extreme (they keep the {self.objective} finite), or try more intervals"
@@ -782,16 +781,17 @@ _OPTIONAL = ("mesh", "verification", "solver", "regularization", "regularization
 _OLD_ONLY = ("iterations", "build_time", "solve_time", "stats")  # format 1's solver statistics, not read
 
 
-def _real(data: Mapping[str, Any], key: str, *, positive: bool = False, nonnegative: bool = False) -> float:
+def _real(
+    data: Mapping[str, Any], key: str, *, positive: bool = False, nonnegative: bool = False, allow_nan: bool = False, where: str = "gait key"
+) -> float:
+    """``data[key]`` as a float (``bool`` is not a number), or :class:`InputError` naming ``where`` and ``key``."""
     v = data[key]
-    ok = not isinstance(v, bool) and isinstance(v, (int, float)) and np.isfinite(v)
-    if ok and positive:
-        ok = v > 0
-    if ok and nonnegative:
-        ok = v >= 0
+    ok = not isinstance(v, bool) and isinstance(v, (int, float)) and (np.isfinite(v) or (allow_nan and np.isnan(v)))
+    if ok and not np.isnan(v):
+        ok = (v > 0 or not positive) and (v >= 0 or not nonnegative)
     if not ok:
         what = "a positive" if positive else "a non-negative" if nonnegative else "a finite"
-        raise InputError(f"gait key {key!r} must be {what} number, got {v!r}")
+        raise InputError(f"{where} {key!r} must be {what} number{' (or NaN)' if allow_nan else ''}, got {v!r}")
     return float(v)
 
 

@@ -310,7 +310,8 @@ def scallop(
 ) -> Swimmer:
     """Purcell's scallop: two rigid links of length ``L`` and one shape variable ``sigma``.
 
-    It cannot swim (the scallop theorem); it is the reference for a negative verdict.
+    No periodic gait moves it (the scallop theorem); it is the reference for a negative
+    verdict. An open free stroke (``periodic=False``, ``end`` not ``"start"``) does move it.
 
     Parameters
     ----------

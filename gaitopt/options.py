@@ -100,7 +100,9 @@ class SolverOptions:
     starts
         The most starts solved on the full mesh; the cheapest verified gait is returned. With
         the global search, the screen's minima within 10% of its best (so often fewer); the
-        efficiency's search solves every distinct forward loop, whatever ``starts``.
+        efficiency's search solves every distinct forward loop, and the displacement's within
+        ``max_energy`` every candidate loop, whatever ``starts``; an open free stroke's
+        straight start counts as one of them only where the best-ranked loops are solved.
     refine
         How many times a converged gait that fails verification is re-solved on a refined
         mesh, started from it (0 disables). The default 3: on a fresh planner, the
@@ -137,8 +139,9 @@ class SolverOptions:
         The target-free objectives have no counterparts: for ``objective="efficiency"`` both
         searches solve every distinct candidate loop that moves along the direction on the full
         mesh (its optimum is a loop
-        of any size, which neither the ranking nor the coarse mesh foresees), and the
-        displacement objective solves its ``starts`` best-ranked loops.
+        of any size, which neither the ranking nor the coarse mesh foresees), so does the
+        displacement within ``max_energy`` (every candidate loop), and the displacement under a
+        rate bound alone solves its ``starts`` best-ranked loops.
     """
 
     starts: int = 4

@@ -410,6 +410,19 @@ class _Stage:
         )
 
 
+def _closed_path(pb: PlanningProblem) -> bool:
+    """Whether the shape path is closed: a periodic gait, or a free stroke back to its start shape (``end="start"``,
+    or an end shape equal to a fixed start), where net motion needs brackets (the scallop theorem)."""
+    if pb.end is EndCondition.START:
+        return True
+    return pb.end is EndCondition.SHAPE and not pb.free_start and bool(np.allclose(pb.end_shape, pb.nominal_start, rtol=0.0, atol=1e-12))
+
+
+def _has_loops(pb: PlanningProblem) -> bool:
+    """Whether the model has candidate loops: they pair two shape variables (the scallop has one)."""
+    return pb.swimmer.n_shape > 1
+
+
 def _searches_every_loop(pb: PlanningProblem) -> bool:
     """Whether the global search of a target-free problem solves every candidate loop: the efficiency, and the
     displacement within an energy budget (the efficiency's dual: both optima are loops of any size)."""
@@ -556,9 +569,8 @@ class Planner:
             raise InputError("discretisation must be a Discretisation and solver a SolverOptions")
         if solver.compile and problem.free_duration:
             raise InputError("compile=True needs a fixed duration; a free duration (objective 'time' or a range) uses CasADi's own derivatives")
-        if solver.check_controllability and problem.end is EndCondition.START:
-            # a closed shape path (a periodic gait, or a free stroke back to its start shape); an
-            # open stroke moves at first order, where the scallop theorem does not reach
+        if solver.check_controllability and _closed_path(problem):
+            # an open stroke moves at first order, where the scallop theorem does not reach
             # up to the deepest brackets: the search stops at the first depth that spans se(2), so
             # only a model about to be refused pays for them, and its verdict is not one of a
             # default depth that a user could not change for plan
@@ -604,7 +616,8 @@ class Planner:
 
         With no ``initial_guess``, the first start is the previous solution of this
         planner (warm-started from its primal and dual values) when there is one, and the
-        others are loops from the bracket analysis. When the new target continues the step
+        others are loops from the bracket analysis (and, for an open free stroke without a
+        warm start, the straight stroke first). When the new target continues the step
         between the last two targets (a row of a grid), the warm start is extrapolated
         from the last two solutions; a small objective is scaled to order one for it
         (:func:`objective_decade`). A warm start that has not converged
@@ -645,17 +658,16 @@ class Planner:
         refinements = 0  # of this solve (the stage may be a refined mesh of an earlier one)
         strokes = False  # the second search, with repeated strokes (see _attempts)
         first = (stage, count, initial_guess)
-        loops_exist = self.problem.swimmer.n_shape > 1  # candidate loops pair two shape variables (none for the scallop)
         while True:
             # a failed re-solve on a refined mesh leaves the rest to the search with repeated strokes, when it will run
-            second_search_follows = refinements > 0 and not strokes and screened is not None and self.problem.needs_target
+            second_search_follows = refinements > 0 and not strokes and screened is not None and self.problem.needs_target and _has_loops(self.problem)
             attempts, screen = self._attempts(
                 stage, g_c, g_star, count, initial_guess, refining=refinements > 0, strokes=strokes, fall_back=not second_search_follows
             )
             screened = screen if screen is not None else screened
             runs += [stage.report(a) for a in attempts]
             chosen = self._select(stage, attempts, g_star)
-            if chosen.status is not Status.OPTIMAL and not strokes and screened is not None and self.problem.needs_target and loops_exist and (
+            if chosen.status is not Status.OPTIMAL and not strokes and screened is not None and self.problem.needs_target and _has_loops(self.problem) and (
                 chosen.status is Status.NOT_CONVERGED or refinements >= self.options.refine
             ):
                 # The global search from single strokes failed: search again with every loop
@@ -728,12 +740,14 @@ class Planner:
             x0, lam_x, lam_g = self._warm_point(stage, g_c)
             attempts.append(stage.run(stage.warm_solver(objective_decade(stage.last.objective)), "warm start", x0, p, lam_x, lam_g))
             count -= 1
-        if not strokes and not refining and initial_guess is None:
-            # a free stroke with an open end moves at first order: the straight stroke is its first
-            # start, one of ``count`` (the only start of a model that no loop moves, e.g. the scallop)
+        if not strokes and not refining and not attempts:
+            # A free stroke with an open end moves at first order: the straight stroke is a start
+            # (the only one of a model that no loop moves, e.g. the scallop), not after a given gait
+            # or a warm start. It takes one of the best-ranked loops' ``count``; the global searches run whole.
             straight = guesses.open_strokes(pb, pb.nominal_start, g_c)
             attempts += stage.run_all([(st.label, stage.guess_from_loop(st, pb.nominal_start)) for st in straight], p)
-            count = max(count - len(straight), 0)
+            if self.options.search is Search.NONE or not (pb.needs_target or _searches_every_loop(pb)):
+                count = max(count - len(straight), 0)
         if count <= 0 and not any(a.converged for a in attempts) and fall_back:
             # The given or warm start failed: fall back on a loop from the brackets. Not when a
             # re-solve on a refined mesh failed and the search with repeated strokes follows
@@ -741,7 +755,7 @@ class Planner:
             # resampled gait did not (measured: stretching to (0.8, 0, 0), 47 s on 263 intervals
             # for two runs stopped at their iteration limit, before the second search verified).
             count = 1
-        if count > 0 and self.options.search is not Search.NONE and pb.needs_target:
+        if count > 0 and self.options.search is not Search.NONE and pb.needs_target and _has_loops(pb):
             if self.options.search is Search.SYMMETRIC:
                 screen = _search.screen_symmetric(self._coarse_stage(), g_c, g_star, strokes)
             else:
@@ -773,7 +787,8 @@ class Planner:
                 screen = ([], len(loops))
             attempts += stage.run_all([(loop.label, stage.guess_from_loop(loop, s0)) for loop in loops], p)
         if not attempts:  # issue 16: no loop from the brackets (e.g. the scallop, controllability unchecked)
-            raise PlanningError(f"no initial loop reaches towards ({', '.join(f'{float(v):g}' for v in g_c)}): the brackets at s0 vanish (see gaitopt.controllability)")
+            towards = f"reaches towards ({', '.join(f'{float(v):g}' for v in g_c)})" if pb.needs_target else f"increases the {pb.objective}"
+            raise PlanningError(f"no initial loop {towards}: the brackets at s0 vanish (see gaitopt.controllability)")
         return attempts, screen
 
     def _coarse_stage(self) -> _Stage:
@@ -792,6 +807,7 @@ class Planner:
         of the first mesh (not the one that was refined into the answer), largest first.
         """
         pb = self.problem
+        straight = sum(r.label.startswith(guesses.STRAIGHT_LABEL) for r in runs)  # open strokes' straight starts
         if not pb.needs_target:
             answer, first = runs[chosen], runs[0].intervals
             others = sorted((r for r in runs if r.converged and r.intervals == first), key=lambda r: r.objective)
@@ -800,13 +816,13 @@ class Planner:
             values = _search.distinct([answer.objective] + [r.objective for r in others], key=float)
             values = [-values[0]] + sorted((-v for v in values[1:]), reverse=True)
             label = Search.SCREEN.value if screened is not None else "warm start" if any(r.label == "warm start" for r in runs) else Search.NONE.value
-            tried = screened[1] if screened is not None else len(runs)
-            return OptimalityEvidence(label, tried, len(values), tuple(values), quantity=pb.objective)
+            tried = screened[1] if screened is not None else len(runs) - straight
+            return OptimalityEvidence(label, tried, len(values), tuple(values), quantity=pb.objective, straight=straight)
         K = pb.cycles
         if screened is None:
             label = "warm start" if any(r.label == "warm start" for r in runs) else Search.NONE.value
             energies = _search.distinct(sorted(r.objective * K for r in runs if r.converged), key=float)
-            return OptimalityEvidence(label, len(runs), len(energies), tuple(energies))
+            return OptimalityEvidence(label, len(runs) - straight, len(energies), tuple(energies), straight=straight)
         found, tried = screened[0], screened[1]
         full = _search.distinct(sorted(r.objective * K for r in runs if r.converged and r.label != "warm start"), key=float)
         # a coarse minimum that was re-solved on the full mesh is counted there, whatever its coarse
@@ -820,7 +836,8 @@ class Planner:
                 coarse.append(f.objective)
         agree, labels = (screened[2], screened[3]) if len(screened) > 2 else (None, ())
         return OptimalityEvidence(
-            self.options.search.value, tried, len(full) + len(coarse), tuple(full + coarse), coarse=len(coarse), symmetric_agree=agree, counterparts=labels
+            self.options.search.value, tried, len(full) + len(coarse), tuple(full + coarse), coarse=len(coarse), symmetric_agree=agree, counterparts=labels,
+            straight=straight,
         )
 
     def _validate_target(self, target: Sequence[float] | None) -> np.ndarray | None:

@@ -136,7 +136,27 @@ def pose_label(gait: Gait) -> str:
     return "target" if gait.has_target else "reached"
 
 
+def check_drawable(gait: Gait) -> None:
+    """Refuse a gait whose shapes no axis can hold: matplotlib fails on limits near 1e200.
+
+    Parameters
+    ----------
+    gait
+        The gait to draw.
+
+    Raises
+    ------
+    InputError
+        A shape variable far beyond the model's bounds (:func:`gaitopt.gait.far_beyond_bounds`).
+    """
+    why = far_beyond_bounds(gait)
+    if why:
+        raise InputError(f"cannot draw the gait: {why}")
+
+
 def _dense(gait: Gait) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Times, shapes, controls and poses on the figures' fine grid (every drawn gait passes here: checked)."""
+    check_drawable(gait)
     t = np.linspace(0.0, gait.cycles * gait.duration, _DENSE * gait.cycles + 1)
     s, u, g = gait.sample(t)
     return t, s, u, g
@@ -401,7 +421,6 @@ def summary(gait: Gait) -> Figure:
     InputError
         A shape variable far beyond the model's bounds (:func:`gaitopt.gait.far_beyond_bounds`).
     """
-    _check_drawable(gait)
     sw = gait.swimmer
     t, s, u, g = _dense(gait)
     fig = Figure(figsize=(11.5, 7.5), layout="constrained")
@@ -435,13 +454,6 @@ def summary(gait: Gait) -> Figure:
     fig.suptitle(_title(gait), fontsize=11)
     fig.supxlabel(UNITS_NOTE, fontsize=7, color="0.35")
     return fig
-
-
-def _check_drawable(gait: Gait) -> None:
-    """Refuse a gait whose shapes no axis can hold (matplotlib fails on limits near 1e200)."""
-    why = far_beyond_bounds(gait)
-    if why:
-        raise InputError(f"cannot draw the gait: {why}")
 
 
 def save_summary(gait: Gait, path: str | Path, *, dpi: int = 110) -> Path:
@@ -569,7 +581,7 @@ def animate(gait: Gait, path: str | Path, *, frames: int | None = None, fps: int
         An unknown suffix, ``frames < 2``, a non-positive ``fps`` or ``dpi``, or ``.mp4`` without ffmpeg
         (:func:`check_animation_path`); a shape variable far beyond the model's bounds.
     """
-    _check_drawable(gait)
+    check_drawable(gait)
     path = check_animation_path(path)
     if frames is None:
         frames = min(_FRAMES_PER_CYCLE * gait.cycles, _MAX_FRAMES)

@@ -15,7 +15,7 @@ from matplotlib.figure import Figure
 
 from .errors import InputError
 from .gait import Gait
-from .plot import ENERGY_UNIT, POWER_UNIT, TIME_LABEL, UNITS_NOTE, power
+from .plot import ENERGY_UNIT, POWER_UNIT, TIME_LABEL, UNITS_NOTE, check_drawable, power
 
 _DENSE = 300  # samples per cycle
 _COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown", "tab:pink", "tab:olive")
@@ -37,6 +37,7 @@ def _check(gaits: Sequence[Gait], labels: Sequence[str] | None) -> list[str]:
 
 def _sampled(gait: Gait, per_cycle: int = _DENSE) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     t = np.linspace(0.0, gait.cycles * gait.duration, per_cycle * gait.cycles + 1)
+    check_drawable(gait)
     s, u, g = gait.sample(t)
     return t, s, u, g
 
@@ -131,6 +132,7 @@ def race(gaits: Sequence[Gait], path: str | Path, labels: Sequence[str] | None =
     times = np.linspace(0.0, end, int(frames))
     tracks = []
     for gait in gaits:
+        check_drawable(gait)
         total = gait.cycles * gait.duration
         s, _, g = gait.sample(np.minimum(times, total))
         bodies = [gait.swimmer.body_points(si, gi, 2, check_bounds=False) for si, gi in zip(s, g)]

@@ -24,7 +24,7 @@ from matplotlib.figure import Figure
 
 from .gait import Gait
 from .body import shape_unit
-from .plot import draw_loop, pose_label
+from .plot import check_drawable, draw_loop, pose_label
 from .shapespace import ShapeFigure, ShapeSpace, is_closed
 
 DIRECTIONS = ("x", "y", "θ")
@@ -58,6 +58,7 @@ def _context(space: ShapeSpace) -> str:
 def _overlay(ax: Any, space: ShapeSpace, gait: Gait | None, color: Any = "k") -> None:
     if gait is None:
         return
+    check_drawable(gait)
     pts, off = space.project(gait, _LOOP_SAMPLES)
     label = "gait loop" if off == 0.0 else f"gait projected (up to {off:.2g} off the slice)"
     draw_loop(ax, pts, color=color, label=label, lw=1.6)
@@ -206,6 +207,7 @@ def frame_trajectory(space: ShapeSpace, gait: Gait) -> Figure:
     from .plot import draw_trajectory
 
     t = np.linspace(0.0, gait.cycles * gait.duration, _LOOP_SAMPLES * gait.cycles + 1)
+    check_drawable(gait)
     s, _, g = gait.sample(t)
     h = space.frame_poses(s, g)
     fig = Figure(figsize=(6.8, 5.4), layout="constrained")

@@ -36,7 +36,7 @@ from .errors import InputError, ShapeBoundsError
 from .limits import check_duration, check_limit
 from .gait import PRESCRIBED_OBJECTIVE, Gait, Status
 from .options import DEFAULT_SHAPE_TOLERANCE, DEFAULT_TOLERANCE, MAX_DEGREE
-from .verification import _interval_integrator, verify
+from .verification import _interval_integrator, cvodes_complaint, verify
 
 SCHEME = "radau"  # the cycle's end t = T is a node: the gait's end pose is the integrated one
 PERIODIC_RTOL = 1e-9  # |s(T) - s(0)| allowed for a periodic gait, relative to the shape's size
@@ -331,17 +331,16 @@ def simulate_gait(
     state = np.concatenate([nodes[0, 0], np.zeros(3)])
     node_poses = np.zeros((N, d + 1, 3))
     energy = 0.0
-    chatter = io.StringIO()  # CasADi prints CVODES's complaints; the error reports them instead
+    chatter = io.StringIO()  # CasADi prints CVODES's complaints; the error reports its last one instead
     for k in range(N):
         node_poses[k, 0] = state[n:]
         try:
             with contextlib.redirect_stdout(chatter), contextlib.redirect_stderr(chatter):
                 out = interrupt.call(F, x0=state, p=nodes[k].T.ravel(order="F"))  # Ctrl-C is a KeyboardInterrupt
         except RuntimeError as exc:  # CVODES gave up: the model is singular or stiff at these shapes
-            text = str(exc).strip().splitlines()
             raise InputError(
                 f"the gait cannot be simulated: CVODES gave up on t in [{mesh[k] * T:.6g}, {mesh[k + 1] * T:.6g}], where the "
-                f"shapes reach ({', '.join(f'{v:.4g}' for v in nodes[k, -1])}) ({text[-1][:200] if text else 'RuntimeError'}); "
+                f"shapes reach ({', '.join(f'{v:.4g}' for v in nodes[k, -1])}) ({cvodes_complaint(exc)}); "
                 "the model is singular or stiff there"
                 + (" (the shapes leave its bounds, where it need not be valid)" if not check_bounds else "")
             ) from None

@@ -635,7 +635,7 @@ def solve_problem(problem: ProblemFile | str | Path, *, throw: bool = True, **ov
     Raises
     ------
     UncontrollableError
-        The model cannot steer (the scallop problem is meant to end here).
+        The model cannot steer with a closed shape path (the scallop problem is meant to end here).
     PlanningError
         IPOPT failed or verification failed (unless ``throw=False``).
     """

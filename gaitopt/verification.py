@@ -112,6 +112,18 @@ def verify(
 ENERGY_RESOLUTION = 1e-12  # energies this far below the model's scale (energy_resolution) are rounding noise
 
 
+def cvodes_complaint(exc: RuntimeError) -> str:
+    """The last line of the error CasADi raises when CVODES gives up (at most 200 characters).
+
+    Parameters
+    ----------
+    exc
+        The error.
+    """
+    lines = str(exc).strip().splitlines()
+    return lines[-1][:200] if lines else "RuntimeError"
+
+
 def energy_resolution(swimmer: Swimmer, duration: float, cycles: int) -> float:
     """The energy below which two energies of ``cycles`` cycles are taken as equal: :data:`ENERGY_RESOLUTION`
     times ``K lambda_max(M(s*)) |upper - lower|^2 / T``, the dissipation of sweeping every shape variable
@@ -197,11 +209,10 @@ def verify_polynomials(
                 if c == 0:
                     first_cycle_end = state[sw.n_shape :].copy()
     except RuntimeError as exc:  # CVODES gave up (issue 16: a garbage iterate is a failed verification)
-        text = str(exc).strip()
         nan = float("nan")
         return Verification(
             pose_error=(nan, nan, nan), pose_error_norm=nan, loop_closure=nan, energy=nan, energy_error=nan,
-            collocation_error=nan, integrator=f"{label}; integration failed: {text.splitlines()[-1][:200] if text else 'RuntimeError'}",
+            collocation_error=nan, integrator=f"{label}; integration failed: {cvodes_complaint(exc)}",
             rtol=float(rtol), atol=float(atol), tolerance=float(tolerance), passed=False, energy_tolerance=float(energy_tolerance),
         )
     n = sw.n_shape

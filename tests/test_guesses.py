@@ -96,3 +96,33 @@ def test_the_symmetric_closure_keeps_the_strokes_of_a_repeated_loop():
         if "strokes" in loop.label:
             assert loop.folds > 1, loop.label  # its mirror and reversed images are repeated too
     assert sum(loop.folds > 1 for loop in closed) > sum(loop.folds > 1 for loop in far)
+
+
+def test_open_strokes_start_an_open_free_stroke_inside_the_bounds():
+    """The straight stroke: to an end shape, towards a target (first order, pose-scaled least squares),
+    or along the direction up to 90% of the way to the nearest bound; none for a closed path."""
+    from gaitopt import _guesses as G
+    from gaitopt.planner import split_options
+
+    sw = models.purcell()
+    s0 = np.asarray(sw.reference_shape, float)
+
+    def problem(**kw):
+        return split_options(sw, kw)[0]
+
+    assert G.open_strokes(problem(), s0, np.array([0.05, 0.0, 0.0])) == []  # periodic
+    assert G.open_strokes(problem(periodic=False, end="start"), s0, np.array([0.05, 0.0, 0.0])) == []
+    assert G.open_strokes(problem(periodic=False, end=list(s0)), s0, np.array([0.05, 0.0, 0.0])) == []  # zero length
+    (to_end,) = G.open_strokes(problem(periodic=False, end=[0.5, -0.5]), s0, np.array([0.05, 0.0, 0.0]))
+    np.testing.assert_allclose(to_end.shape(s0, np.array([2 * np.pi]))[0], [0.5, -0.5])
+    small = np.array([0.0, 0.0, 1e-4])  # a small turn: the first-order step reaches it (to its second order)
+    (towards,) = G.open_strokes(problem(periodic=False, end="free"), s0, small)
+    assert np.allclose(G.displacement(problem(periodic=False, end="free"), s0, towards), small, atol=1e-7)
+    pb = problem(periodic=False, end="free", objective="displacement", direction=(0.0, 0.0, 1.0), max_rate=1.0)
+    (along,) = G.open_strokes(pb, s0, None)
+    end = along.shape(s0, np.array([2 * np.pi]))[0]
+    assert np.all((pb.lower < end) & (end < pb.upper))
+    hit = s0 + (end - s0) / 0.9  # 90% of the way to the nearest bound along the line: 100% touches it
+    assert np.all((pb.lower - 1e-12 <= hit) & (hit <= pb.upper + 1e-12))
+    assert np.min(np.minimum(hit - pb.lower, pb.upper - hit)) < 1e-12
+    assert G.displacement(pb, s0, along)[2] > 0  # it turns the way the direction asks

@@ -87,10 +87,11 @@ BAD_VALUES = [
     ("verification", {"pose_error": 1}, "'verification' is malformed"),
     ("extra", 1, "unknown gait key 'extra'"),
     # session 11's review: the verification record's fields were barely checked ("passed": "no" counted as passed)
-    ("verification", ("tolerance", "x"), "'verification' is malformed: tolerance must be a number, got 'x'"),
+    ("verification", ("tolerance", "x"), "'verification' is malformed: verification field 'tolerance' must be a positive number, got 'x'"),
     ("verification", ("passed", "no"), "'verification' is malformed: passed must be true or false, got 'no'"),
-    ("verification", ("rtol", -1), "'verification' is malformed: rtol must be a positive finite number, got -1"),
+    ("verification", ("rtol", -1), "'verification' is malformed: verification field 'rtol' must be a positive number, got -1"),
     ("verification", ("pose_error", [1]), "'verification' is malformed: pose_error must be 3 numbers, got [1]"),
+    ("verification", ("loop_closure", -1.0), "verification field 'loop_closure' must be a non-negative number (or NaN), got -1.0"),
     ("duration", 1e-300, "gait key 'duration' = 1e-300 is outside [1e-06, 1e+06]"),
 ]
 
@@ -234,4 +235,10 @@ def test_show_refuses_a_gait_far_beyond_its_bounds_before_drawing(saved, tmp_pat
     message = run_cli(["show", path, "--plot", tmp_path / "g.png"], capsys, 2)
     assert "cannot draw the gait: the gait's alpha_1 ranges over" in message and "1e+200], more than 10 spans beyond" in message
     assert not (tmp_path / "g.png").exists()
-    assert not verify(Gait.load(path)).passed  # it still loads and fails its verification
+    far = Gait.load(path)
+    assert not verify(far).passed  # it still loads and fails its verification
+    from gaitopt import plot
+
+    for figure in (plot.time_series, plot.trajectory, plot.shape_loop):  # every figure of a gait refuses it alike
+        with pytest.raises(errors.InputError, match="cannot draw the gait"):
+            figure(far)

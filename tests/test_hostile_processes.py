@@ -274,6 +274,7 @@ def test_a_results_file_is_locked_by_the_sweep_writing_it(tmp_path, capsys):
     assert "is being written by another sweep" in err and out.read_text() == ""
 
 
+@pytest.mark.slow  # 5-8 s; the default suite's 5-minute budget (session 11)
 def test_two_concurrent_sweeps_on_one_file_run_everything_once(serial, tmp_path):
     spec = write(tmp_path, SWEEP, "s.toml")
     out = tmp_path / "r.jsonl"

@@ -151,6 +151,7 @@ def _row_of_targets(P):
     return [P.solve((x, -0.04, 0.0)) for x in np.linspace(-0.04, 0.04, 12)]
 
 
+@pytest.mark.slow  # 5-8 s; the default suite's 5-minute budget (session 11)
 def test_a_warm_start_that_lost_its_branch_gives_way_to_a_loop(monkeypatch):
     """Without the secant predictor, capped warm starts across x = 0 fall back on a fresh loop."""
     monkeypatch.setattr(gaitopt.planner, "_SECANT_MIN_COS", 2.0)  # no step is ever collinear enough

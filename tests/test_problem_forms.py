@@ -457,8 +457,12 @@ def test_prescribed_files_take_the_tolerances_and_bound_check_their_messages_adv
     assert (kw["check_bounds"], kw["shape_tolerance"], kw["verify_tolerance"]) == (False, 1e-5, 1e-5)
     gait = solve_problem(path)  # outside the bounds: simulated, and its verification fails there
     assert gait.status is Status.PRESCRIBED and not gait.verification.passed and "leave the model's bounds" in gait.failure()
+    path.write_text(PURCELL + '[prescribed]\nduration = 1.0\nmean = [0.0, 0.0]\ncos = [[0.3, 0.0]]\nsin = [[0.0, 0.3]]\n'
+                    'verify_tolerance = 1e-14\n')
+    assert not solve_problem(path).verification.passed  # the file's tolerance reaches the verification
     for line, words in (("check_bounds = \"no\"\n", "prescribed.check_bounds must be true or false"),
-                        ("shape_tolerance = -1\n", "shape_tolerance must be a positive")):
+                        ("shape_tolerance = -1\n", "shape_tolerance must be a positive"),
+                        ("verify_tolerance = 0\n", "verify_tolerance must be a positive")):
         path.write_text(base + line)
         with pytest.raises(errors.ProblemFileError, match=words):
             load_problem(path)
@@ -474,7 +478,8 @@ def test_an_open_free_stroke_of_the_scallop_swims_as_its_path_independent_displa
     s0, s1 = (float(v) for v in gait.sample(np.array([0.0, gait.duration]))[0][:, 0])
     straight = simulate_gait(sw, lambda t: [s0 + (s1 - s0) * t], 1.0, periodic=False)
     np.testing.assert_allclose(straight.target, gait.target, atol=1e-8)
-    assert "of no loops (one shape variable; from the straight stroke)" in gait.optimality.summary()
+    assert gait.optimality.summary().startswith("no global search (0 ranked loops) and the straight stroke: 1 local minimum")
+    assert gait.optimality.straight == 1
     from gaitopt import plot
 
     fig = plot.summary(gait)
@@ -482,5 +487,20 @@ def test_an_open_free_stroke_of_the_scallop_swims_as_its_path_independent_displa
     assert "stroke end" in [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
     farthest = plan(sw, None, objective="displacement", direction=FORWARD, periodic=False, end="free", max_rate=1.0)
     assert farthest.status is Status.OPTIMAL and farthest.cycle_displacement[0] > 0.1
-    with pytest.raises(errors.UncontrollableError, match="not gait controllable"):  # back to its start: a closed path
-        plan(sw, (0.01, 0.0, 0.0), periodic=False, end="start")
+    for closed in ("start", list(sw.reference_shape)):  # back to its start shape: a closed path, brackets needed
+        with pytest.raises(errors.UncontrollableError, match="not gait controllable"):
+            plan(sw, (0.01, 0.0, 0.0), periodic=False, end=closed)
+
+
+def test_the_straight_stroke_is_one_start_of_an_open_stroke_not_after_a_warm_start_nor_instead_of_a_search():
+    from gaitopt._guesses import STRAIGHT_LABEL
+
+    planner = Planner(models.purcell(), periodic=False, end="free", starts=2)
+    first = planner.solve((0.05, 0.0, 0.0))
+    assert first.succeeded and first.solver.runs[0].label.startswith(STRAIGHT_LABEL) and first.optimality.straight == 1
+    again = planner.solve((0.055, 0.0, 0.0))  # the next row of a sweep: the warm start alone
+    labels = [r.label for r in again.solver.runs]
+    assert again.succeeded and labels[0] == "warm start" and not any(lb.startswith(STRAIGHT_LABEL) for lb in labels)
+    budget = plan(models.purcell(), None, objective="displacement", direction=FORWARD, max_energy=1.0, periodic=False, end="free", starts=1)
+    # the budgeted displacement's every-loop search runs whatever starts, the straight stroke besides
+    assert budget.optimality.candidates == 8 and budget.optimality.straight == 1 and len(budget.solver.runs) >= 9

@@ -80,6 +80,7 @@ def test_dask_local_cluster_gives_the_same_results(serial, spec_file, tmp_path):
     _same(serial.rows, read_results(res.path))
 
 
+@pytest.mark.slow  # 5-8 s; the default suite's 5-minute budget (session 11)
 def test_interrupted_sweep_keeps_finished_tasks_and_resumes(serial, spec_file, tmp_path):
     out = tmp_path / "partial.jsonl"
     seen = []
