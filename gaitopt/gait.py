@@ -130,14 +130,19 @@ class Verification:
         ----------
         data
             The dictionary.
+
+        Raises
+        ------
+        InputError
+            A field of the wrong type or range (``KeyError``: one missing).
         """
         errors = data["pose_error"]
         if not isinstance(errors, (list, tuple)) or len(errors) != 3:
-            raise TypeError(f"pose_error must be 3 numbers, got {errors!r}")
+            raise InputError(f"pose_error must be 3 numbers, got {errors!r}")
         if not isinstance(data["passed"], bool):
-            raise TypeError(f"passed must be true or false, got {data['passed']!r}")
+            raise InputError(f"passed must be true or false, got {data['passed']!r}")
         if not isinstance(data["integrator"], str):
-            raise TypeError(f"integrator must be a text, got {data['integrator']!r}")
+            raise InputError(f"integrator must be a text, got {data['integrator']!r}")
         # the errors are non-negative or NaN (a failed integration); the tolerances positive
         tolerances = ("rtol", "atol", "tolerance", "energy_tolerance")
         numbers = {

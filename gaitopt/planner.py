@@ -495,9 +495,11 @@ class Planner:
           (``None``: ``|(x, y)|``), ``"zero"`` to pin its other components to 0, and an energy
           budget per cycle.
         * ``periodic``, ``end``: ``periodic=False`` plans a free stroke over one horizon T whose
-          end shape is ``end`` (a shape, ``"free"`` or ``"start"``). An open stroke (``end`` not
-          ``"start"``) first starts from the straight stroke (:func:`gaitopt._guesses.open_strokes`, one of ``starts``)
-          and is not refused for a model that is not gait controllable: it moves at first order.
+          end shape is ``end`` (a shape, ``"free"`` or ``"start"``). An open stroke (``end`` free, or a
+          shape other than a fixed start) also starts from the straight stroke
+          (:func:`gaitopt._guesses.open_strokes`; one of ``starts`` where the best-ranked loops are
+          solved, besides a global search) and is not refused for a model that is not gait
+          controllable: it moves at first order.
 
         Discretisation (:class:`~gaitopt.options.Discretisation`): ``intervals`` N (default 40),
         ``degree`` d (default 3), ``scheme`` (``"legendre"``, the default, or ``"radau"``),
