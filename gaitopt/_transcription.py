@@ -271,7 +271,11 @@ class Transcription:
         if pb.objective == "displacement":
             return -self.displacement(g_final)
         if pb.objective == "efficiency":
-            return -self.displacement(g_final) / ca.sqrt(w[L.energy_index] * T)
+            # IPOPT relaxes the floor of e by 1e-8 (bound_relax_factor), so e may dip below 0 while
+            # a loop collapses (measured on the 20-interval screen: CasADi's "NaN detected"
+            # warnings and rejected steps): sqrt(e^2 + floor^2) is e itself, to 1e-20 / e, and never 0
+            e = w[L.energy_index]
+            return -self.displacement(g_final) / ca.sqrt(ca.sqrt(e * e + _ENERGY_FLOOR**2) * T)
         return ca.MX(0)
 
     def _objective(self, costs: tuple[ca.MX, ...], T: ca.MX, g_final: ca.MX, w: ca.MX) -> ca.MX:

@@ -14,6 +14,7 @@ CASES = [
     ("growing", {}),  # null-effort regularisation and rate bounds
     ("purcell", {"objective": "effort", "start": "free"}),
     ("sliding", {"mesh": (0.0, 0.1, 0.15, 0.4, 0.7, 0.9, 1.0)}),  # unequal intervals, rate bounds
+    ("purcell", {"objective": "efficiency", "direction": (1.0, 0.0, 0.0)}),  # the lifted energy
 ]
 
 
@@ -73,3 +74,24 @@ def test_solved_poses_satisfy_the_pose_rows_of_a_refined_mesh(gaits):
     assert np.max(np.abs(interpolated[other_rows])) > 1e3 * max(np.max(np.abs(solved[other_rows])), 1e-15)
     # the solved poses reach the gait's own pose to within its verified accuracy
     assert np.max(np.abs(solved[target_rows])) < 10 * gait.verification.tolerance
+
+
+def test_efficiency_objective_is_finite_where_ipopt_relaxes_the_energy_floor():
+    """IPOPT relaxes the bound ``e >= 1e-10`` by about 1e-8: at ``e`` just below 0 the NLP's
+    objective and gradient stay finite (``1/sqrt(e T)`` would be NaN), and at a real energy
+    it is ``-d / sqrt(e T)`` itself."""
+    sw = models.create("purcell")
+    tr = Transcription(make_problem(sw, objective="efficiency", direction=(1.0, 0.0, 0.0)), 6, 3, "legendre")
+    w, p = tr.nlp["x"], tr.nlp["p"]
+    f = ca.Function("f", [w, p], [tr.nlp["f"], ca.gradient(tr.nlp["f"], w)])
+    x = np.random.default_rng(2).uniform(-1, 1, tr.layout.n_x)
+    params = tr.parameters(np.zeros(3))
+    _, _, T, _ = tr.unpack(x)
+    d = float(np.asarray(tr.final_pose(x)).ravel()[0])
+    for e in (-1e-8, 0.0, 1e-12):
+        x[tr.layout.energy_index] = e
+        value, grad = (np.asarray(v, float) for v in f(x, params))
+        assert np.isfinite(value).all() and np.isfinite(grad).all(), e
+    x[tr.layout.energy_index] = 2.5
+    value, _ = f(x, params)
+    assert float(value) == pytest.approx(-d / np.sqrt(2.5 * T), rel=1e-12)
