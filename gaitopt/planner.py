@@ -781,8 +781,9 @@ class Planner:
                 # N = 12), the 4-link swimmer 0.0744 against 0.0672; the other four models equal.
                 # (With casadi 3.8.2 and numpy 2.4.6, session 11, both give stretching 0.118: its
                 # 0.128 was a narrow basin, reached from one loop only.)
-                # Purcell's farthest gait within the energy of its most efficient one: 0.1356 (that
-                # gait, as it must be) from 2 of its 8 loops, 0.1188 from the 4 best-ranked (session 11).
+                # Purcell's farthest gait within the energy of its efficiency answer: 0.1356 (that
+                # gait: the two formulations agree) from 2 of its 8 loops, 0.1188 from the 4 best-ranked
+                # (session 11, when that answer was one stroke; since the energy floor's smoothing it is four).
                 # For the displacement under a rate bound all loops gained nothing on four models,
                 # at up to 6x the time.
                 loops = guesses.objective_loops(pb, s0, _search.ALL_LOOPS)

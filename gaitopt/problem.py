@@ -21,16 +21,18 @@ Problem forms (the objective and what the gait must reach):
   term ``w int |P^T u|^2 dt``, while ``Gait.efficiency()`` reports the physical ``E``
   alone, so it is the higher of the two; ``null_effort=0`` maximises the physical ratio
   (under the rate bounds that then keep it finite).
-  With the start shape fixed, the efficiency can grow with the number of strokes per
-  cycle: a gait that leaves the start, repeats an efficient stroke and comes back shares
-  the transit (and any turn towards the direction) among more strokes. The planner's
-  answer is the best optimum its starting loops reach, so it can then be a local one:
-  ``benchmarks/efficiency_strokes.py`` found verified gaits more efficient by 9.7%
-  (stretching, at three times the answer's energy, 8 strokes against 5) and 11.1%
-  (4-link, at six times, 5 against 2). For three other controllable models the larger
-  budgets gave less efficient gaits; for the sliding swimmer they did not converge. To
-  check an answer, compare it with ``objective="displacement"`` under ``max_energy``
-  budgets of a few times its energy.
+  With the start shape fixed (by default the reference shape), the efficiency generally
+  has no maximiser: a gait that leaves the start, repeats an efficient stroke and comes
+  back shares the transit (and any turn towards the direction) among more strokes, so its
+  efficiency can grow with their number, towards that of the stroke alone. The answer is then whichever number of strokes the
+  starting loops reach, and can change with T: Purcell's forward one (transverse pinned)
+  is 0.0571 (four strokes) at T = 1 and 0.0486 (one) at T = 0.5 and 2. ``start="free"`` poses
+  GeometricSystemPlotter's problem, the loop anywhere in shape space: Purcell's answer is
+  then 0.0642 at every T.
+  Either answer can be a local optimum (stretching's free-start 0.1228, against 0.1510 from
+  a warm start; ``benchmarks/README.md``). To check one, compare it with
+  ``objective="displacement"`` under ``max_energy`` budgets of a few times its energy
+  (``benchmarks/efficiency_strokes.py``).
 
 ``periodic=False`` makes a free stroke: one horizon of length ``T`` whose end shape is
 ``end`` (a shape, ``"free"`` or ``"start"``) instead of the start shape.

@@ -107,10 +107,13 @@ def test_efficiency_optimum_beats_every_energy_optimal_gait(purcell_efficiency):
         assert gait.efficiency(FORWARD) <= eta * (1 + 1e-6), distance
 
 
+@pytest.mark.slow
 def test_farthest_gait_within_the_efficiency_optimums_energy_is_that_optimum(purcell_efficiency):
-    """Two formulations, one answer: if eta* is the largest d / sqrt(E T), every gait with E <= E*
-    has d <= eta* sqrt(E* T) = d*, and the efficiency optimum itself has E = E*; so the farthest gait
-    within the budget E* reaches d* and no farther (Purcell's efficiency has no regularisation term)."""
+    """Two formulations, one answer: where eta* is the largest d / sqrt(E T) among gaits with
+    E <= E*, each of them has d <= eta* sqrt(E* T) = d*, and the efficiency answer itself has E = E*;
+    so the farthest gait within the budget E* reaches d* and no farther (Purcell's efficiency has no
+    regularisation term). From the fixed start gaits of more strokes and more energy do better
+    (benchmarks/efficiency_strokes.py), so this checks the two searches within E* only."""
     best = purcell_efficiency
     budget = best.energy_per_cycle
     farthest = plan(models.purcell(), None, objective="displacement", direction=FORWARD, transverse="zero", max_energy=budget)
@@ -201,11 +204,17 @@ def test_evidence_of_a_maximised_objective_and_its_old_files(tmp_path):
 
 
 @pytest.mark.slow
-def test_efficiency_does_not_depend_on_the_duration(purcell_efficiency):
-    slow = plan(models.purcell(), None, objective="efficiency", direction=FORWARD, transverse="zero", duration=2.0)
-    # The two NLPs differ only in scaling, and IPOPT's path with it: over every loop, T = 2
-    # meets a neighbouring optimum 0.04% higher than T = 1 does (both verified).
-    assert slow.efficiency() == pytest.approx(purcell_efficiency.efficiency(), rel=1e-3)
+def test_efficiency_does_not_depend_on_the_duration_and_the_free_start_is_no_worse(purcell_efficiency):
+    """A gait run twice as slowly has the same efficiency (E T is unchanged), so the two problems
+    have the same optima; with the start free (GSP's problem: the loop anywhere, one stroke) the
+    search reaches the same one at T = 1 and 2 (measured: equal to 1e-12); and it is at least
+    as efficient as the fixed-start one, whose problem it relaxes. (From the fixed start the
+    efficiency has no maximiser in general, repeated strokes sharing the transit from the start:
+    its answer is 0.0571, four strokes, at T = 1 and 0.0486, one stroke, at T = 0.5 and 2.)"""
+    free = {T: plan(models.purcell(), None, objective="efficiency", direction=FORWARD, transverse="zero", start="free", duration=T) for T in (1.0, 2.0)}
+    assert free[2.0].efficiency() == pytest.approx(free[1.0].efficiency(), rel=1e-6)
+    assert free[2.0].energy_per_cycle == pytest.approx(free[1.0].energy_per_cycle / 2, rel=1e-6)
+    assert free[1.0].efficiency() >= purcell_efficiency.efficiency() * (1 - 1e-9)
 
 
 @pytest.fixture(scope="module")
@@ -248,6 +257,7 @@ def test_no_gait_under_the_rate_bound_turns_farther(fastest_pure_turn):
     assert not gait.succeeded
 
 
+@pytest.mark.slow
 def test_energy_budget_is_active_at_the_optimum():
     budget = 0.5
     gait = plan(models.purcell(), None, objective="displacement", direction=FORWARD, transverse="zero", max_energy=budget)
@@ -492,6 +502,7 @@ def test_an_open_free_stroke_of_the_scallop_swims_as_its_path_independent_displa
             plan(sw, (0.01, 0.0, 0.0), periodic=False, end=closed)
 
 
+@pytest.mark.slow
 def test_the_straight_stroke_is_one_start_of_an_open_stroke_not_after_a_warm_start_nor_instead_of_a_search():
     from gaitopt._guesses import STRAIGHT_LABEL
 

@@ -88,10 +88,14 @@ def test_efficiency_objective_is_finite_where_ipopt_relaxes_the_energy_floor():
     params = tr.parameters(np.zeros(3))
     _, _, T, _ = tr.unpack(x)
     d = float(np.asarray(tr.final_pose(x)).ravel()[0])
+    gradient, hessian = tr.gradient_function(), tr.hessian_function()  # what IPOPT evaluates
+    lam_g = np.random.default_rng(3).normal(size=tr.lbg.size)
     for e in (-1e-8, 0.0, 1e-12):
         x[tr.layout.energy_index] = e
         value, grad = (np.asarray(v, float) for v in f(x, params))
         assert np.isfinite(value).all() and np.isfinite(grad).all(), e
+        assert all(np.isfinite(np.asarray(v, float)).all() for v in gradient(x, params)), e
+        assert np.isfinite(np.asarray(ca.densify(hessian(x, params, 1.0, lam_g)), float)).all(), e
     x[tr.layout.energy_index] = 2.5
     value, _ = f(x, params)
     assert float(value) == pytest.approx(-d / np.sqrt(2.5 * T), rel=1e-12)
