@@ -194,8 +194,8 @@ def test_ctrl_c_stops_a_sweep_records_nothing_false_and_resume_completes(serial,
 # ------------------------------------------------------------------ kind 3: partial last line
 @pytest.mark.parametrize(
     "tail",
-    # the last two (slow) add NULs to a partial line and around a newline: the same reader, other bytes
-    [b'{"id": "abc", "sta', b"\0" * 4096, pytest.param(b'{"id": "ab' + b"\0" * 100, marks=pytest.mark.slow),
+    # the last three (slow) are NULs alone, NULs after a partial line and around a newline: the same reader, other bytes
+    [b'{"id": "abc", "sta', pytest.param(b"\0" * 4096, marks=pytest.mark.slow), pytest.param(b'{"id": "ab' + b"\0" * 100, marks=pytest.mark.slow),
      pytest.param(b"\0\0\n\0\0", marks=pytest.mark.slow)],
     ids=["partial line", "NUL bytes", "partial line and NULs", "NULs around a newline"],
 )
@@ -213,6 +213,7 @@ def test_resume_after_a_crash_mid_write_loses_no_row(serial, tmp_path, tail):
     same_as(serial, out)
 
 
+@pytest.mark.slow
 def test_a_last_row_without_its_newline_is_kept(serial, tmp_path):
     spec = write(tmp_path, SWEEP, "s.toml")
     out = tmp_path / "r.jsonl"
@@ -224,6 +225,7 @@ def test_a_last_row_without_its_newline_is_kept(serial, tmp_path):
 
 
 # ------------------------------------------------------------------ kind 4: no dependence on history
+@pytest.mark.slow
 def test_a_refined_mesh_is_not_kept_by_reset():
     sw = models.sliding()
     L = sw.length_scale

@@ -72,6 +72,7 @@ def test_symmetric_targets_give_equal_energies(name, rel, library):
         assert e == pytest.approx(energies["own"], rel=rel), (label, energies)
 
 
+@pytest.mark.slow
 def test_a_trap_of_the_ranked_starts_is_solved_to_the_best_energy(library):
     # issue 12: telescopic lateral 0.08 cost 66% more than the best with the 4 best-ranked loops
     sw = library["telescopic"]

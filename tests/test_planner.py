@@ -51,8 +51,8 @@ def test_combined_target_four_cycles(name, gaits):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("cycles", [1, 4])
-@pytest.mark.parametrize("target", ["x", "y", "rotation"])
+# four cycles of a pure rotation only: test_combined_target_four_cycles covers the screw motion
+@pytest.mark.parametrize("target, cycles", [("x", 1), ("y", 1), ("rotation", 1), ("rotation", 4)])
 @pytest.mark.parametrize("name", TWO_LINK + ["purcell"])
 def test_every_target_every_model(name, target, cycles, gaits):
     _check_gait(gaits(name, target, cycles), name)
@@ -382,7 +382,7 @@ def test_invalid_targets(target, planners):
 
 
 
-@pytest.mark.parametrize("given", [False, True], ids=["screened", "given-gait"])
+@pytest.mark.parametrize("given", [pytest.param(False, marks=pytest.mark.slow), True], ids=["screened", "given-gait"])
 def test_a_refined_re_solve_falls_back_on_loops_only_when_no_second_search_follows(monkeypatch, given):
     """After the global screen, a failed re-solve on a refined mesh leaves the rest to the search
     with repeated strokes (no fresh loop on the fine mesh). A solve from a given gait with one

@@ -112,11 +112,13 @@ def test_truncated_last_line_is_ignored(serial, spec_file, tmp_path):
 @pytest.mark.slow
 def test_a_failing_task_is_recorded_and_does_not_stop_the_sweep(tmp_path):
     path = tmp_path / "s.toml"
-    path.write_text(SPEC.replace("x = [0.01, 0.02]", "x = [0.01, 3.0]").replace("starts = 1", "starts = 1\nrefine = 0")
-                    + "[solver]\nmax_iter = 40\n")
+    # the unreachable task first, then one that succeeds after it (each failing task costs a whole search)
+    spec = SPEC.replace("x = [0.01, 0.02]", "x = [3.0, 0.01]").replace("y = [-0.005, 0.005]", "y = [0.005]").replace("drag_ratio = [1.5, 2.0]", "drag_ratio = [1.5]")
+    path.write_text(spec.replace("starts = 1", "starts = 1\nrefine = 0") + "[solver]\nmax_iter = 40\n")
     res = sweep(path, out=tmp_path / "f.jsonl", workers=1, progress=False)
     rows = read_results(res.path)
-    assert len(rows) == 8 and res.failed >= 1
+    assert len(rows) == 2 and res.failed == 1
+    assert [r["status"] for r in rows if r["x"] == 0.01] == ["optimal"]
     assert {r["status"] for r in rows if r["x"] == 3.0} <= {"not_converged", "verification_failed", "error"}
 
 
