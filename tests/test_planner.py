@@ -35,7 +35,7 @@ def _check_gait(g, name):
     assert v.energy == pytest.approx(g.energy, rel=1e-4)
 
 
-@pytest.mark.parametrize("name", TWO_LINK + ["purcell"])
+@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.slow) if n == "telescopic" else n for n in TWO_LINK + ["purcell"]])
 def test_combined_target_one_cycle(name, gaits):
     _check_gait(gaits(name, "combined", 1), name)
 
@@ -77,7 +77,8 @@ def test_energy_scales_as_one_over_duration():
     assert e[2.0] == pytest.approx(e[1.0] / 2, rel=1e-6)
 
 
-@pytest.mark.parametrize("name", ["stretching", pytest.param("telescopic", marks=pytest.mark.slow)])  # the default suite's time
+@pytest.mark.slow  # the default suite's time: test_optimality.py checks the mirror and inverse targets' energies
+@pytest.mark.parametrize("name", ["stretching", "telescopic"])
 def test_mirror_targets_give_mirrored_gaits(name, planners):
     P = planners(name, 1, starts=1)
     target = np.array([0.03, 0.02, 0.12])
@@ -205,6 +206,7 @@ def test_secant_predictor_follows_a_row_of_targets(monkeypatch):
         assert a.energy == pytest.approx(b.energy, rel=1e-6)
 
 
+@pytest.mark.slow  # the default suite's time: the sliding swimmer's efficiency (test_problem_forms.py) refines by default
 def test_refinement_is_local_to_the_kinks(tmp_path):
     """Sliding forward rides its slide-rate bound: the mesh is refined around the kink only."""
     sw = models.sliding()

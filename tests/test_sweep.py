@@ -101,6 +101,7 @@ def test_interrupted_sweep_keeps_finished_tasks_and_resumes(serial, spec_file, t
     _same(serial.rows, read_results(out))  # whole chunks rerun: the warm-start chains, and results, are unchanged
 
 
+@pytest.mark.slow  # the default suite's time: test_hostile_processes.py resumes after a partial last line
 def test_truncated_last_line_is_ignored(serial, spec_file, tmp_path):
     out = tmp_path / "cut.jsonl"
     rows = read_results(serial.path)
