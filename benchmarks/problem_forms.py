@@ -2,7 +2,9 @@
 
 1. Table: for every gait-controllable library model (default parameters, start at the
    reference shape, T = 1), the most efficient forward gait (``objective="efficiency"``,
-   ``direction=(1, 0, 0)``, ``transverse="zero"``) and the fastest one under the rate bound
+   ``direction=(1, 0, 0)``, ``transverse="zero"``), the same with ``start="free"`` (GSP's
+   problem: the loop anywhere in shape space; from a fixed start the efficiency generally has
+   no maximiser, see :mod:`gaitopt.problem`) and the fastest one under the rate bound
    ``|u_i| <= 2`` (``objective="displacement"``, same direction): efficiency ``d / sqrt(E T)``,
    speed ``d / T``, energy per cycle, the final mesh (every plan starts from the default 40
    intervals and refines where verification asks for it), and the loop's size: its metric length
@@ -86,6 +88,7 @@ def table_rows(reference: dict) -> list[dict]:
             continue
         for form, options in (
             ("most efficient", {"objective": "efficiency"}),
+            ("most efficient, free start", {"objective": "efficiency", "start": "free"}),
             (f"fastest, |u| <= {RATE:g}", {"objective": "displacement", "max_rate": RATE}),
         ):
             t = time.perf_counter()
@@ -152,7 +155,7 @@ def write(rows: list[dict], fig: dict, speed: dict) -> None:
         f"Run with casadi {ca.__version__} and numpy {np.__version__} (local optima can move with them).",
         "",
         "Command: `python benchmarks/problem_forms.py`. T = 1, start at each model's reference shape, default",
-        f"parameters and bounds; forward = direction (1, 0, 0) with transverse='zero'; fastest under |u_i| <= {RATE:g}.",
+        f"parameters and bounds (free start: start='free'); forward = direction (1, 0, 0) with transverse='zero'; fastest under |u_i| <= {RATE:g}.",
         "Efficiency = d / sqrt(E T); metric length = int sqrt(u^T M u) dt; extent = largest range of a shape",
         "variable over its bound span. Every plan starts on the default 40 intervals; N is the final mesh.",
         f"Time: one plan, build included; ratio: to the main problem `problems/{speed['reference']['problem']}.toml`",
