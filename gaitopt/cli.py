@@ -280,8 +280,11 @@ def _start_line(gait: Gait, start: Any) -> str:
     the problem's; None: the reference shape s*), or for ``"free"`` the one the optimiser chose.
 
     A fixed start is printed as asked, not read off the gait: a failed plan's iterate need not keep it.
+    For the efficiency it adds why the free start may answer better (see :mod:`gaitopt.problem`).
     """
     sw = gait.swimmer
+    # from a fixed start, more strokes share the transit from it: the efficiency has no maximiser in general
+    why = "; from a fixed start the efficiency can grow with repeated strokes (no maximiser in general)" if gait.objective == "efficiency" else ""
 
     def named(shape: Any) -> str:
         return ", ".join(f"{n}={v:.6g}" for n, v in zip(sw.shape_names, np.asarray(shape, float)))
@@ -289,8 +292,8 @@ def _start_line(gait: Gait, start: Any) -> str:
     if isinstance(start, str) and start == "free":
         return f"  start shape   free (optimised: {named(gait.start_shape)})"
     if start is None or np.allclose(np.asarray(start, float), sw.reference_shape, rtol=0.0, atol=1e-9):
-        return f'  start shape   reference shape s* ({named(sw.reference_shape)}); [gait] start = "free" lets the optimiser choose it'
-    return f"  start shape   given ({named(start)})"
+        return f'  start shape   reference shape s* ({named(sw.reference_shape)}); [gait] start = "free" lets the optimiser choose it{why}'
+    return f"  start shape   given ({named(start)}){why}"
 
 
 class _StartProgress:

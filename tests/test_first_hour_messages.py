@@ -59,6 +59,11 @@ def test_a_failed_plan_names_the_start_asked_for_not_its_iterate(saved):
     given = (0.4, -0.5)
     assert _start_line(moved, given) == "  start shape   given (alpha_1=0.4, alpha_2=-0.5)"
     assert _start_line(moved, "free").startswith(f"  start shape   free (optimised: alpha_1={shapes[0, 0, 0]:.6g}")
+    # the efficiency from a fixed start says why the free start may answer better; not from a free one
+    efficient = dataclasses.replace(moved, objective="efficiency")
+    why = "from a fixed start the efficiency can grow with repeated strokes (no maximiser in general)"
+    assert _start_line(efficient, None).endswith(why) and _start_line(efficient, given).endswith(why)
+    assert why not in _start_line(efficient, "free") and why not in _start_line(moved, None)
 
 
 def test_a_planning_error_carries_its_gait_and_an_iteration_limit_is_named():
