@@ -19,8 +19,9 @@ symbolic inverse makes the Hessian of the Lagrangian several times more expensiv
   nearly) in the last interval's pose nodes;
 * efficiency (no target): ``-d / sqrt(e T)``, where the energy per cycle ``e`` is an extra
   variable tied to the intervals' energies by one equality row (``e`` enters as
-  ``sqrt(e^2 + floor^2)``: IPOPT's relaxed bound lets it dip just below its floor). Lifting ``e`` keeps the
-  Hessian block diagonal: the objective's own Hessian touches only ``g(1)`` and ``e``.
+  ``sqrt(e^2 + floor^2)``: IPOPT's relaxed bound lets it dip just below its floor).
+  Lifting ``e`` keeps the Hessian block diagonal: the objective's own Hessian touches
+  only ``g(1)`` and ``e``.
 
 A target pose, periodicity and the end shape of a free stroke are linear constraints; an
 energy budget (``max_energy``) and the efficiency's energy row are the only nonlinear rows

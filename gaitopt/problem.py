@@ -24,15 +24,14 @@ Problem forms (the objective and what the gait must reach):
   With the start shape fixed (by default the reference shape), the efficiency generally
   has no maximiser: a gait that leaves the start, repeats an efficient stroke and comes
   back shares the transit (and any turn towards the direction) among more strokes, so its
-  efficiency can grow with their number, towards that of the stroke alone. The answer is then whichever number of strokes the
-  starting loops reach, and can change with T: Purcell's forward one (transverse pinned)
-  is 0.0571 (four strokes) at T = 1 and 0.0486 (one) at T = 0.5 and 2. ``start="free"`` poses
-  GeometricSystemPlotter's problem, the loop anywhere in shape space: Purcell's answer is
-  then 0.0642 at every T.
-  Either answer can be a local optimum (stretching's free-start 0.1228, against 0.1510 from
-  a warm start; ``benchmarks/README.md``). To check one, compare it with
-  ``objective="displacement"`` under ``max_energy`` budgets of a few times its energy
-  (``benchmarks/efficiency_strokes.py``).
+  efficiency can grow with their number, towards that of the stroke alone. The answer is
+  then whichever number of strokes the starting loops reach, and can change with T:
+  Purcell's forward one (transverse pinned) is 0.0571 (four strokes) at T = 1 and 0.0486
+  (one) at T = 0.5 and 2. ``start="free"`` poses GeometricSystemPlotter's problem, the loop
+  anywhere in shape space: Purcell's answer is then 0.0642 at every T. Either answer can
+  be a local optimum (stretching's free-start 0.1228, against 0.1510 from a warm start;
+  ``benchmarks/README.md``). To check one, compare it with ``objective="displacement"``
+  under ``max_energy`` budgets of a few times its energy (``benchmarks/efficiency_strokes.py``).
 
 ``periodic=False`` makes a free stroke: one horizon of length ``T`` whose end shape is
 ``end`` (a shape, ``"free"`` or ``"start"``) instead of the start shape.
