@@ -51,8 +51,10 @@ def test_combined_target_four_cycles(name, gaits):
 
 
 @pytest.mark.slow
-# four cycles of a pure rotation only: test_combined_target_four_cycles covers the screw motion
-@pytest.mark.parametrize("target, cycles", [("x", 1), ("y", 1), ("rotation", 1), ("rotation", 4)])
+# the lateral and the pure rotation targets, one cycle, for the whole suite's time (15 min): the
+# forward targets of stretching, growing and Purcell are planned by problems/*_forward.toml
+# (test_problem_file.py), every model's combined target in one and four cycles (a screw motion) above
+@pytest.mark.parametrize("target, cycles", [("y", 1), ("rotation", 1)])
 @pytest.mark.parametrize("name", TWO_LINK + ["purcell"])
 def test_every_target_every_model(name, target, cycles, gaits):
     _check_gait(gaits(name, target, cycles), name)
