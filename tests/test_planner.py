@@ -35,7 +35,7 @@ def _check_gait(g, name):
     assert v.energy == pytest.approx(g.energy, rel=1e-4)
 
 
-@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.slow) if n == "telescopic" else n for n in TWO_LINK + ["purcell"]])
+@pytest.mark.parametrize("name", ["stretching", "sliding", "growing", pytest.param("telescopic", marks=pytest.mark.slow), "purcell"])
 def test_combined_target_one_cycle(name, gaits):
     _check_gait(gaits(name, "combined", 1), name)
 
