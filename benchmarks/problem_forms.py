@@ -11,6 +11,9 @@
    ``L = int sqrt(u^T M u) dt`` and its extent (the largest range of a shape variable, as a
    fraction of that variable's bound span). Each plan is timed once serially and once with
    ``threads=THREADS``, as ratios to the main problem timed the same way (the goal: <= 3).
+   The efficiency plans compile by default (``compile=None``); the run uses an empty cache of
+   compiled libraries and times each efficiency plan's first run (which compiles, for a model's
+   first) apart from the timed run.
 2. Figure: efficiency against metric length for Purcell's, the sliding and the stretching swimmer:
    the energy-optimal forward gaits to a row of distances (each a feasible gait of the
    efficiency problem), with the efficiency optimum marked.
@@ -26,6 +29,8 @@ Writes benchmarks/results/problem_forms.md, problem_forms.png, problem_forms.jso
 from __future__ import annotations
 
 import json
+import os
+import tempfile
 import time
 from pathlib import Path
 
@@ -91,9 +96,16 @@ def table_rows(reference: dict) -> list[dict]:
             ("most efficient, free start", {"objective": "efficiency", "start": "free"}),
             (f"fastest, |u| <= {RATE:g}", {"objective": "displacement", "max_rate": RATE}),
         ):
+            first = None
+            if options["objective"] == "efficiency":  # compiled by default: the first plan of a model compiles (fresh cache)
+                t = time.perf_counter()
+                gaitopt.plan(sw, None, direction=FORWARD, transverse="zero", throw=False, **options)
+                first = time.perf_counter() - t
             t = time.perf_counter()
             gait = gaitopt.plan(sw, None, direction=FORWARD, transverse="zero", throw=False, **options)
             rows.append(row(name, form, gait, time.perf_counter() - t))
+            rows[-1]["seconds_first"] = first
+            rows[-1]["compiled"] = gaitopt.Planner(sw, direction=FORWARD, transverse="zero", **options).options.compile
             t = time.perf_counter()
             threaded = gaitopt.plan(sw, None, direction=FORWARD, transverse="zero", throw=False, threads=THREADS, **options)
             rows[-1]["seconds_threads"] = time.perf_counter() - t
@@ -163,15 +175,20 @@ def write(rows: list[dict], fig: dict, speed: dict) -> None:
         f"same plan with `threads={THREADS}`, and its ratio to the main problem with `threads={THREADS}`",
         f"({speed['reference']['seconds_threads']:.2f} s); every threaded plan found the same gait: "
         f"{'yes' if all(r['threads_same'] for r in rows) else 'NO'}.",
+        "C: compiled C by default (`compile=None`: the efficiency's search, where a C compiler is found). The libraries",
+        "of this run are compiled afresh (an empty `GAITOPT_CACHE`): 'first run' is each efficiency plan's first run,",
+        "which for a model's first efficiency plan includes compiling its libraries (Purcell's were compiled by",
+        "`purcell_most_efficient.toml` above; every start and mesh shares them); 'time' is the run after it.",
         "",
-        f"| model | gait | status | efficiency | speed | energy | metric length | extent | N | time (s) | ratio | threads={THREADS} (s) | ratio |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        f"| model | gait | status | efficiency | speed | energy | metric length | extent | N | C | first run (s) | time (s) | ratio | threads={THREADS} (s) | ratio |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
+        first = "-" if r["seconds_first"] is None else f"{r['seconds_first']:.2f}"
         lines.append(
             f"| {r['model']} | {r['form']} | {r['status']} | {r['efficiency']:.4g} | {r['speed']:.4g} | {r['energy']:.4g} | "
-            f"{r['metric_length']:.4g} | {r['extent']:.3f} | {r['intervals']} | {r['seconds']:.2f} | {r['ratio']:.2f} | "
-            f"{r['seconds_threads']:.2f} | {r['ratio_threads']:.2f} |"
+            f"{r['metric_length']:.4g} | {r['extent']:.3f} | {r['intervals']} | {'yes' if r['compiled'] else 'no'} | {first} | "
+            f"{r['seconds']:.2f} | {r['ratio']:.2f} | {r['seconds_threads']:.2f} | {r['ratio_threads']:.2f} |"
         )
     lines += ["", "## Efficiency against loop size (the figure)", ""]
     for name, d in fig.items():
@@ -212,6 +229,7 @@ def write(rows: list[dict], fig: dict, speed: dict) -> None:
 
 
 def main() -> None:
+    os.environ["GAITOPT_CACHE"] = tempfile.mkdtemp(prefix="gaitopt-bench-cache-")  # every compile of this run is timed
     print("speed goal: the main problem and the problem files", flush=True)
     speed = speed_goal()
     print("table: most efficient and fastest forward gaits", flush=True)

@@ -113,7 +113,12 @@ class SolverOptions:
         Largest accepted verified pose error, loop closure and collocation disagreement.
     compile
         Evaluate the per-interval functions as compiled C (needs a C compiler and a fixed
-        duration).
+        duration): the same numbers, each IPOPT iteration about twice as fast, for seconds of
+        compiling once per model (cached on disk, :mod:`gaitopt._compiled`). ``None`` (the
+        default) compiles where that pays for itself, the searches that solve every candidate
+        loop on the full mesh (``objective="efficiency"``, the displacement within
+        ``max_energy``), when a C compiler is found and the duration is fixed; the planner's
+        ``options.compile`` says what it chose.
     progress
         ``True`` prints every IPOPT iteration; a callable ``f(iteration, objective,
         infeasibility)`` receives them; ``False`` is silent.
@@ -147,7 +152,7 @@ class SolverOptions:
     starts: int = 4
     refine: int = 3
     verify_tolerance: float = DEFAULT_TOLERANCE
-    compile: bool = False
+    compile: bool | None = None
     progress: Progress = False
     check_controllability: bool = True
     ipopt: Mapping[str, Any] = field(default_factory=dict)
@@ -167,8 +172,8 @@ class SolverOptions:
         if isinstance(tol, bool) or not isinstance(tol, (int, float, np.floating)) or not np.isfinite(tol) or tol <= 0:
             raise InputError(f"verify_tolerance must be a positive number, got {tol!r}")
         object.__setattr__(self, "verify_tolerance", float(tol))
-        if not isinstance(self.compile, bool):
-            raise InputError(f"compile must be True or False, got {self.compile!r}")
+        if self.compile is not None and not isinstance(self.compile, bool):
+            raise InputError(f"compile must be True, False or None (compiled where the search solves every candidate loop), got {self.compile!r}")
         if not isinstance(self.check_controllability, bool):
             raise InputError(f"check_controllability must be True or False, got {self.check_controllability!r}")
         if not (isinstance(self.progress, bool) or callable(self.progress)):

@@ -19,13 +19,13 @@ import threading
 import time
 from collections import Counter
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 from typing import Any, Mapping, Sequence
 
 import casadi as ca
 import numpy as np
 
-from . import _guesses as guesses, _interrupt as interrupt, _search, lie, se2
+from . import _compiled as compiled, _guesses as guesses, _interrupt as interrupt, _search, lie, se2
 from ._callbacks import Progress, StopWhen, print_progress
 from ._optimality import OptimalityEvidence, Search
 from .body import Swimmer, check_integer
@@ -429,6 +429,11 @@ def _searches_every_loop(pb: PlanningProblem) -> bool:
     return pb.objective == "efficiency" or (pb.objective == "displacement" and pb.max_energy is not None)
 
 
+def _compiles_by_default(pb: PlanningProblem) -> bool:
+    """``compile=None``: compiled C for the searches of every candidate loop, where a C compiler is found (see Planner)."""
+    return _searches_every_loop(pb) and not pb.free_duration and compiled.available()
+
+
 def _cycle_target(pb: PlanningProblem, g_star: np.ndarray | None) -> np.ndarray:
     """The NLP's cycle displacement parameter ``g_c`` (zeros, unused, without a target)."""
     return np.zeros(3) if g_star is None else cycle_displacement(g_star, pb.cycles)
@@ -544,8 +549,14 @@ class Planner:
         * ``threads``: how many independent runs (a search's starts) overlap, each in its own
           thread (default 1; the results do not depend on it). Not with ``progress``.
         * ``compile``: evaluate the per-interval functions as compiled C (``gaitopt._compiled``):
-          IPOPT iterations about twice as fast, for seconds of compiling once per model and
-          discretisation (cached on disk). Needs a C compiler and a fixed duration.
+          IPOPT iterations about twice as fast, for seconds of compiling once per model
+          (cached on disk; every mesh and start shares the libraries). Needs a C compiler and a
+          fixed duration. The default ``None`` compiles the searches that solve every candidate
+          loop (the efficiency; the displacement within ``max_energy``: over a thousand IPOPT
+          iterations) where a compiler is found, and nothing else (measured on the most
+          efficient forward gaits: stretching 33.7 s plain, 21.1 s compiling, 16.9 s from the
+          cache; telescopic 34.2, 18.7, 13.4 s; sliding 8.8, 6.8, 4.5 s; the same gaits). A
+          single energy plan does not pay for the compiling.
     """
 
     def __init__(
@@ -571,6 +582,8 @@ class Planner:
             raise InputError("discretisation must be a Discretisation and solver a SolverOptions")
         if solver.compile and problem.free_duration:
             raise InputError("compile=True needs a fixed duration; a free duration (objective 'time' or a range) uses CasADi's own derivatives")
+        if solver.compile is None:
+            solver = replace(solver, compile=_compiles_by_default(problem))
         if solver.check_controllability and _closed_path(problem):
             # an open stroke moves at first order, where the scallop theorem does not reach
             # up to the deepest brackets: the search stops at the first depth that spans se(2), so

@@ -151,7 +151,7 @@ DISCRETISATION = (
     Key("scheme", "string", "`legendre` or `radau`", None, 'scheme = "radau"'),
     Key("starts", "integer", "the most starts solved on the full mesh: with the default global search, the coarse screen's minima within 10% of its best (so often fewer); the summary's IPOPT iterations exclude the screen's", None, "starts = 2"),
     Key("refine", "integer", "mesh refinements of a gait that fails verification", None, "refine = 0"),
-    Key("compile", "boolean", "evaluate the NLP as compiled C (needs a C compiler)", None, "compile = true"),
+    Key("compile", "boolean", "evaluate the NLP as compiled C (needs a C compiler); absent: compiled for the searches of every candidate loop (`objective = \"efficiency\"`, the displacement within `max_energy`) where a C compiler is found", "absent", "compile = true"),
 )
 TOP_KEYS = tuple(k.name for k in TOP)
 GAIT_KEYS = tuple(k.name for k in GAIT)

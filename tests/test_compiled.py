@@ -66,3 +66,38 @@ def test_compile_without_a_compiler_is_a_clear_error(monkeypatch):
     monkeypatch.delenv("CC", raising=False)
     with pytest.raises(errors.CompilerError, match="needs a C compiler"):
         Planner(models.stretching(), starts=1, intervals=10, compile=True)
+
+
+FORWARD = (1.0, 0.0, 0.0)
+
+
+def test_the_default_compiles_only_the_searches_of_every_loop(monkeypatch):
+    """``compile=None``: compiled C for the efficiency and the budgeted displacement, where a C
+    compiler is found; never for an energy plan, a rate-bounded displacement or a free duration."""
+    sw = models.growing()
+    efficiency = dict(objective="efficiency", direction=FORWARD, transverse="zero", intervals=10)
+    cases = [
+        (efficiency, True),
+        (dict(objective="displacement", direction=FORWARD, max_energy=1.0, intervals=10), True),
+        (dict(objective="displacement", direction=FORWARD, max_rate=2.0, intervals=10), False),
+        (dict(intervals=10), False),
+        (dict(objective="time", duration=(0.5, 2.0), max_rate=1.0, intervals=10), False),
+    ]
+    for options, compiles in cases:
+        assert Planner(sw, **options).options.compile is (compiles and gaitopt._compiled.available()), options
+    assert Planner(sw, compile=False, **efficiency).options.compile is False  # the caller's choice stands
+    monkeypatch.setenv("PATH", "/nonexistent")
+    monkeypatch.delenv("CC", raising=False)
+    assert Planner(sw, **efficiency).options.compile is False  # no compiler: the virtual machine, no error
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not gaitopt._compiled.available(), reason="needs a C compiler")
+def test_the_compiled_efficiency_search_finds_the_same_gait():
+    """The efficiency search compiled by default runs the same IPOPT iterations to the same gait."""
+    sw = models.growing()
+    options = dict(objective="efficiency", direction=FORWARD, transverse="zero", start="free")
+    fast, plain = gaitopt.plan(sw, None, **options), gaitopt.plan(sw, None, compile=False, **options)
+    assert [r.iterations for r in fast.solver.runs] == [r.iterations for r in plain.solver.runs]
+    assert fast.efficiency() == plain.efficiency() and fast.verification.passed
+    np.testing.assert_array_equal(fast.node_shapes, plain.node_shapes)

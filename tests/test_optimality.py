@@ -51,9 +51,8 @@ MODELS = [  # (model, relative tolerance)
     # growing: measured, the inverse target (and its mirror image) end 0.18% above the target
     # itself: a neighbouring local minimum that the default screen does not leave
     pytest.param("growing", 3e-3, marks=pytest.mark.slow),
-    pytest.param("telescopic", 1e-5, marks=pytest.mark.slow),
     pytest.param("purcell", 1e-5, marks=pytest.mark.slow),
-]
+]  # telescopic's mirror images: test_planner.py::test_mirror_targets_give_mirrored_gaits (its 5 targets here took 27 s)
 
 
 @pytest.mark.parametrize("name, rel", MODELS)

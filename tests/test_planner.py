@@ -361,7 +361,7 @@ def test_a_run_that_raises_in_a_thread_stops_the_others(monkeypatch):
         (dict(scheme="gauss"), "unknown scheme 'gauss'"),
         (dict(max_rate=-1), "max_rate must be a positive"),
         (dict(lower=(0.0, 0.0), upper=(0.0, 1.0)), "lower < upper"),
-        (dict(compile="yes"), "compile must be True or False"),
+        (dict(compile="yes"), "compile must be True, False or None"),
         (dict(threads=0), "threads must be an integer >= 1"),
         (dict(threads=2, progress=True), r"progress reports one IPOPT run at a time: pass threads=1 \(got threads=2\)"),
         (dict(compile=True, objective="time", duration=(0.5, 2.0), max_rate=1.0), "compile=True needs a fixed duration"),

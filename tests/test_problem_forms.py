@@ -121,11 +121,15 @@ def test_farthest_gait_within_the_efficiency_optimums_energy_is_that_optimum(pur
     assert farthest.cycle_displacement[0] == pytest.approx(best.cycle_displacement[0], rel=1e-6)
 
 
-@pytest.mark.parametrize("name", ["sliding", pytest.param("stretching", marks=pytest.mark.slow)])
-def test_most_efficient_gait_with_pinned_transverse_verifies_on_the_default_mesh(name):
+# stretching from the free start: its fixed-start plan takes twice as long (34 s against 17 s,
+# benchmarks/problem_forms.py) and refines the same way; the sliding case plans from the fixed start
+@pytest.mark.parametrize("name, start", [("sliding", None), pytest.param("stretching", "free", marks=pytest.mark.slow)])
+def test_most_efficient_gait_with_pinned_transverse_verifies_on_the_default_mesh(name, start):
     """These optima ride the shape bounds and fail verification on the default 40 intervals;
-    refining around the failed gait's own defects (each time) and re-solving from it verifies."""
-    best = plan(models.create(name), None, objective="efficiency", direction=FORWARD, transverse="zero")
+    refining around the failed gait's own defects (each time) and re-solving from it verifies.
+    Every energy-optimal gait from the reference shape is a feasible gait of either start's problem."""
+    kw = {} if start is None else {"start": start}
+    best = plan(models.create(name), None, objective="efficiency", direction=FORWARD, transverse="zero", **kw)
     assert best.status is Status.OPTIMAL and best.verification.passed
     assert best.intervals > 40 and best.solver.runs[best.solver.chosen].label.startswith("refined mesh")
     d = best.cycle_displacement[0]
