@@ -555,8 +555,10 @@ class Planner:
           loop (the efficiency; the displacement within ``max_energy``: over a thousand IPOPT
           iterations) where a compiler is found, and nothing else (measured on the most
           efficient forward gaits: stretching 33.7 s plain, 21.1 s compiling, 16.9 s from the
-          cache; telescopic 34.2, 18.7, 13.4 s; sliding 8.8, 6.8, 4.5 s; the same gaits). A
-          single energy plan does not pay for the compiling.
+          cache; telescopic 34.2, 18.7, 13.4 s; sliding 8.8, 6.8, 4.5 s). The six models'
+          efficiency answers are the same; the 4-link swimmer's free-start one is one stroke
+          instead of two, of equal efficiency (compiled C reorders common subexpressions, and
+          that optimum is degenerate). A single energy plan does not pay for the compiling.
     """
 
     def __init__(
