@@ -103,7 +103,7 @@ def run() -> list[dict]:
         sw = models.create(name)
         if not gaitopt.controllability(sw).gait_controllable:
             continue
-        best, seconds = timed(sw, objective="efficiency")
+        best, seconds = timed(sw, objective="efficiency", start="reference")  # the default start is free
         row = {"model": name, "optimum": summary(best, seconds), "budgeted": []}
         print(f"{name}: efficiency plan {best.status.value} {best.efficiency(FORWARD):.4g} (E {best.energy_per_cycle:.4g}, "
               f"{row['optimum']['strokes']:g} strokes) in {seconds:.1f} s", flush=True)

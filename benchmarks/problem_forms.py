@@ -92,7 +92,7 @@ def table_rows(reference: dict) -> list[dict]:
         if not gaitopt.controllability(sw).gait_controllable:
             continue
         for form, options in (
-            ("most efficient", {"objective": "efficiency"}),
+            ("most efficient", {"objective": "efficiency", "start": "reference"}),  # the default start is free
             ("most efficient, free start", {"objective": "efficiency", "start": "free"}),
             (f"fastest, |u| <= {RATE:g}", {"objective": "displacement", "max_rate": RATE}),
         ):
@@ -121,7 +121,7 @@ def figure_data() -> dict:
     data = {}
     for name in FIGURE_MODELS:
         sw = models.create(name)
-        best = gaitopt.plan(sw, None, objective="efficiency", direction=FORWARD, transverse="zero")
+        best = gaitopt.plan(sw, None, objective="efficiency", direction=FORWARD, transverse="zero", start="reference")
         planner = gaitopt.Planner(sw)
         family = []
         for d in FRACTIONS * best.cycle_displacement[0]:

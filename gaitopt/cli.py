@@ -19,6 +19,7 @@ from .flow import Flow, FlowComparison
 from .gait import Gait, rounding_noise_to_zero
 from .limits import MAX_DPI, MAX_SHAPE_GRID, check_limit, check_model_scales
 from .options import DEFAULT_ENERGY_TOLERANCE, DEFAULT_TOLERANCE
+from .problem import default_start
 from .verification import DEFAULT_ATOL, DEFAULT_RTOL
 from ._arithmetic import parse_number
 
@@ -277,12 +278,16 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
 def _start_line(gait: Gait, start: Any) -> str:
     """The summary line naming the start shape ``s0 = s(0) = s(T)``: the one asked for (``start``,
-    the problem's; None: the reference shape s*), or for ``"free"`` the one the optimiser chose.
+    the problem's; None: :func:`gaitopt.problem.default_start`), or for ``"free"`` the one the optimiser chose.
 
     A fixed start is printed as asked, not read off the gait: a failed plan's iterate need not keep it.
     For the efficiency it adds why the free start may answer better (see :mod:`gaitopt.problem`).
     """
     sw = gait.swimmer
+    if start is None:
+        start = default_start(gait.objective)
+    if isinstance(start, str) and start == "reference":
+        start = sw.reference_shape
     # from a fixed start, more strokes share the transit from it: the efficiency has no maximiser in general
     why = "; from a fixed start the efficiency can grow with repeated strokes (no maximiser in general)" if gait.objective == "efficiency" else ""
 

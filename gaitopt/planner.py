@@ -486,8 +486,9 @@ class Planner:
         * ``duration``: cycle duration T, or a range ``(T_min, T_max)`` to let the optimiser choose it.
         * ``objective``: ``"energy"`` (dissipation, the default), ``"effort"`` (``int |u|^2 dt``), ``"time"``,
           or the target-free ``"displacement"`` and ``"efficiency"`` (below).
-        * ``start``: start shape ``s0 = s(0) = s(T)``; ``None`` for the reference shape, ``"free"``
-          to let the optimiser choose it within the bounds.
+        * ``start``: start shape ``s0 = s(0) = s(T)``; ``"reference"`` for the reference shape, ``"free"``
+          to let the optimiser choose it within the bounds; ``None`` (default): the reference shape,
+          or free for ``"efficiency"`` (:func:`gaitopt.problem.default_start`).
         * ``lower``, ``upper``: shape bounds (default: the model's), enforced along the whole dense trajectory.
         * ``max_rate``: bound on ``|u_i|``: a number for all, a sequence per variable (``None`` =
           unbounded), or ``None`` for the model's default (the growing model bounds its growth rate).

@@ -21,14 +21,15 @@ Problem forms (the objective and what the gait must reach):
   term ``w int |P^T u|^2 dt``, while ``Gait.efficiency()`` reports the physical ``E``
   alone, so it is the higher of the two; ``null_effort=0`` maximises the physical ratio
   (under the rate bounds that then keep it finite).
-  With the start shape fixed (by default the reference shape), the efficiency generally
+  Its default start is free (:func:`default_start`), GeometricSystemPlotter's problem, the
+  loop anywhere in shape space: Purcell's forward answer (transverse pinned) is 0.0642 at
+  every T. With the start shape fixed (e.g. ``start="reference"``) the efficiency generally
   has no maximiser: a gait that leaves the start, repeats an efficient stroke and comes
   back shares the transit (and any turn towards the direction) among more strokes, so its
   efficiency can grow with their number, towards that of the stroke alone. The answer is
   then whichever number of strokes the starting loops reach, and can change with T:
-  Purcell's forward one (transverse pinned) is 0.0571 (four strokes) at T = 1 and 0.0486
-  (one) at T = 0.5 and 2. ``start="free"`` poses GeometricSystemPlotter's problem, the loop
-  anywhere in shape space: Purcell's answer is then 0.0642 at every T. Either answer can
+  Purcell's from its reference shape is 0.0571 (four strokes) at T = 1 and 0.0486 (one)
+  at T = 0.5 and 2. Either answer can
   be a local optimum (stretching's free-start 0.1228, against 0.1510 from a warm start;
   ``benchmarks/README.md``). To check one, compare it with ``objective="displacement"``
   under ``max_energy`` budgets of a few times its energy (``benchmarks/efficiency_strokes.py``).
@@ -198,6 +199,20 @@ def _rates(sw: Swimmer, max_rate: Any) -> np.ndarray:
     return np.array([np.inf if r is None else check_positive(f"max_rate of {n}", r) for n, r in zip(sw.shape_names, rates)])
 
 
+def default_start(objective: str) -> str | None:
+    """The start shape when none is given: ``"free"`` for the efficiency, else ``None`` (the reference shape).
+
+    From a fixed start the efficiency generally has no maximiser (see the module docstring);
+    from a free start it is GeometricSystemPlotter's problem, the loop anywhere in shape space.
+
+    Parameters
+    ----------
+    objective
+        The objective's name (``"energy"``, ..., ``"efficiency"``).
+    """
+    return "free" if objective == "efficiency" else None
+
+
 def make_problem(
     swimmer: Swimmer,
     *,
@@ -229,8 +244,9 @@ def make_problem(
         ``"energy"``, ``"effort"``, ``"time"`` (to a target), ``"displacement"`` or
         ``"efficiency"`` (no target; see the module docstring).
     start
-        Start shape ``s(0)``; ``None`` (or ``"reference"``, as in problem files) for the reference shape,
-        ``"free"`` for the optimiser's choice.
+        Start shape ``s(0)``; ``"reference"`` for the reference shape, ``"free"`` for the
+        optimiser's choice; ``None`` (the default) for :func:`default_start`: the reference
+        shape, or ``"free"`` for ``objective="efficiency"``.
     lower, upper
         Shape bounds (default: the model's).
     max_rate
@@ -293,7 +309,9 @@ def make_problem(
                 f"objective='time' needs a rate bound on every shape variable; unbounded: {', '.join(unbounded)} (pass max_rate=...)"
             )
     form = _problem_form(swimmer, objective, dur, rates, cycles, direction, transverse, max_energy, periodic, end)
-    if isinstance(start, str) and start == "reference":  # as in a problem file
+    if start is None:
+        start = default_start(objective)
+    elif isinstance(start, str) and start == "reference":  # as in a problem file
         start = None
     if isinstance(start, str):
         if start != "free":

@@ -120,7 +120,7 @@ GAIT = (
     Key("cycles", "integer", "number K of repetitions of the gait", None, "cycles = 4"),
     Key("duration", f"{NUMBER}, or [T_min, T_max]", "cycle duration T, or a range the optimiser chooses from", None, "duration = [0.5, 2.0]"),
     Key("objective", "string", "`energy`, `effort`, `time` (to the target), `displacement` or `efficiency` (no target)", None, 'objective = "effort"'),
-    Key("start", "string or table", "`reference`, `free`, or a table of shape values (variables left out: the reference shape's)", '"reference"', 'start = { sigma = "pi/4" }'),
+    Key("start", "string or table", "`reference`, `free`, or a table of shape values (variables left out: the reference shape's)", '"reference"; "free" for objective = "efficiency"', 'start = { sigma = "pi/4" }'),
     Key("lower", "table", "lower shape bounds (inside the model's), per shape variable", "model's", 'lower = { sigma = "pi/6" }'),
     Key("upper", "table", "upper shape bounds (inside the model's), per shape variable", "model's", 'upper = { sigma = "pi/2" }'),
     Key("max_rate", f"{NUMBER} or table", "bound on each shape rate |u_i|", "model's", "max_rate = 4.0"),
@@ -455,7 +455,7 @@ def parse_problem(data: Mapping[str, Any], p: str) -> ProblemFile:
     if "start" in gait_t:
         st = gait_t["start"]
         if st == "reference":
-            pass
+            opts["start"] = "reference"  # also for the efficiency, whose default start is free
         elif st == "free":
             opts["start"] = "free"
         elif isinstance(st, dict):

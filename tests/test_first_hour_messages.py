@@ -62,8 +62,10 @@ def test_a_failed_plan_names_the_start_asked_for_not_its_iterate(saved):
     # the efficiency from a fixed start says why the free start may answer better; not from a free one
     efficient = dataclasses.replace(moved, objective="efficiency")
     why = "from a fixed start the efficiency can grow with repeated strokes (no maximiser in general)"
-    assert _start_line(efficient, None).endswith(why) and _start_line(efficient, given).endswith(why)
+    assert _start_line(efficient, "reference").endswith(why) and _start_line(efficient, given).endswith(why)
     assert why not in _start_line(efficient, "free") and why not in _start_line(moved, None)
+    # the efficiency's default start is free (gaitopt.problem.default_start)
+    assert _start_line(efficient, None).startswith("  start shape   free (optimised: ")
 
 
 def test_a_planning_error_carries_its_gait_and_an_iteration_limit_is_named():

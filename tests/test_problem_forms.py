@@ -91,7 +91,20 @@ def test_free_stroke_settings():
 # ------------------------------------------------------------------ optimality
 @pytest.fixture(scope="module")
 def purcell_efficiency():
-    return plan(models.purcell(), None, objective="efficiency", direction=FORWARD, transverse="zero")
+    """From the reference shape (the efficiency's default start is free)."""
+    return plan(models.purcell(), None, objective="efficiency", direction=FORWARD, transverse="zero", start="reference")
+
+
+def test_the_efficiencys_default_start_is_free():
+    """From a fixed start the efficiency generally has no maximiser: its default start is free;
+    ``start="reference"`` fixes the reference shape, and every other objective starts there."""
+    sw = models.purcell()
+    assert make_problem(sw, objective="efficiency", direction=FORWARD).free_start
+    fixed = make_problem(sw, objective="efficiency", direction=FORWARD, start="reference")
+    assert not fixed.free_start and np.array_equal(fixed.start, sw.reference_shape)
+    for options in ({}, {"objective": "displacement", "direction": FORWARD, "max_rate": 1.0}):
+        pb = make_problem(sw, **options)
+        assert not pb.free_start and np.array_equal(pb.start, sw.reference_shape)
 
 
 def test_efficiency_optimum_beats_every_energy_optimal_gait(purcell_efficiency):
@@ -121,15 +134,14 @@ def test_farthest_gait_within_the_efficiency_optimums_energy_is_that_optimum(pur
     assert farthest.cycle_displacement[0] == pytest.approx(best.cycle_displacement[0], rel=1e-6)
 
 
-# stretching from the free start: its fixed-start plan takes twice as long (34 s against 17 s,
-# benchmarks/problem_forms.py) and refines the same way; the sliding case plans from the fixed start
-@pytest.mark.parametrize("name, start", [("sliding", None), pytest.param("stretching", "free", marks=pytest.mark.slow)])
+# stretching from the (default) free start: its fixed-start plan takes twice as long (20 s against
+# 9 s compiled, benchmarks/problem_forms.py) and refines the same way; the sliding case plans from the reference shape
+@pytest.mark.parametrize("name, start", [("sliding", "reference"), pytest.param("stretching", None, marks=pytest.mark.slow)])
 def test_most_efficient_gait_with_pinned_transverse_verifies_on_the_default_mesh(name, start):
     """These optima ride the shape bounds and fail verification on the default 40 intervals;
     refining around the failed gait's own defects (each time) and re-solving from it verifies.
     Every energy-optimal gait from the reference shape is a feasible gait of either start's problem."""
-    kw = {} if start is None else {"start": start}
-    best = plan(models.create(name), None, objective="efficiency", direction=FORWARD, transverse="zero", **kw)
+    best = plan(models.create(name), None, objective="efficiency", direction=FORWARD, transverse="zero", start=start)
     assert best.status is Status.OPTIMAL and best.verification.passed
     assert best.intervals > 40 and best.solver.runs[best.solver.chosen].label.startswith("refined mesh")
     d = best.cycle_displacement[0]
