@@ -293,7 +293,7 @@ def test_progress_reports_each_iteration():
 
 @pytest.mark.parametrize(
     "options",
-    [dict(), dict(objective="efficiency", direction=(1.0, 0.0, 0.0), transverse="zero", refine=0)],
+    [dict(), dict(objective="efficiency", direction=(1.0, 0.0, 0.0), transverse="zero", refine=0, start="reference")],
     ids=["screen", "efficiency-loops"],
 )
 def test_threads_give_the_same_runs_and_gait(options):
