@@ -13,7 +13,8 @@ def test_compiled_planner_gives_the_same_gaits(tmp_path, monkeypatch):
     """Compiled C performs the virtual machine's operations: the same iterates, bit for bit."""
     monkeypatch.setenv("GAITOPT_CACHE", str(tmp_path))
     sw = models.stretching()
-    plain, fast = Planner(sw, starts=1, intervals=20), Planner(sw, starts=1, intervals=20, compile=True)
+    options = dict(starts=1, intervals=20, search="none")  # one start, no screen: the default suite's time
+    plain, fast = Planner(sw, **options), Planner(sw, compile=True, **options)
     assert len(list(tmp_path.glob("interval*.so"))) == 4  # equations, Jacobian, gradient, Hessian
     first = None
     for target in [(0.05, 0.0, 0.0), (0.052, 0.004, 0.02)]:  # the second one warm-starts
@@ -22,7 +23,7 @@ def test_compiled_planner_gives_the_same_gaits(tmp_path, monkeypatch):
         assert b.energy == a.energy and b.verification.passed
         np.testing.assert_array_equal(b.node_shapes, a.node_shapes)
         first = first or a
-    again = Planner(sw, starts=1, intervals=20, compile=True)  # loads the cached libraries, compiles nothing
+    again = Planner(sw, compile=True, **options)  # loads the cached libraries, compiles nothing
     assert len(list(tmp_path.glob("*.so"))) == 4
     assert again.solve((0.05, 0.0, 0.0)).energy == first.energy
 

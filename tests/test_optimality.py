@@ -157,7 +157,7 @@ def test_a_target_beyond_one_stroke_is_reached_by_repeated_strokes():
     cos[1, 1], sin[1, 2] = -r, r  # the (gamma_plus, gamma_minus) circle twice per cycle, through s0
     mean = s0 + np.array([0.0, r, 0.0])
     twice = gaitopt.simulate_gait(sw, gaitopt.Fourier(mean, cos, sin), 1.0)
-    seeded = gaitopt.plan(sw, (0.8, 0.0, 0.0), initial_guess=twice)
+    seeded = gaitopt.plan(sw, (0.8, 0.0, 0.0), initial_guess=twice, starts=1)  # the given gait alone (13 s, not 25 s with the screen; the same gait)
     g = gaitopt.plan(sw, (0.8, 0.0, 0.0), refine=2)  # with the default 3, the first search fails only after 110 s
     assert g.succeeded and g.verification.passed
     assert any("strokes" in run.label for run in g.solver.runs)

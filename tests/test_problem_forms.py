@@ -148,13 +148,8 @@ def test_most_efficient_gait_with_pinned_transverse_verifies_on_the_default_mesh
     np.testing.assert_allclose(best.cycle_displacement[1:], 0.0, atol=1e-8)
     # energy-optimal gaits to the same direction are feasible gaits of the efficiency problem
     planner = Planner(models.create(name))
-    for fraction in (0.5,) if name == "sliding" else (0.5, 0.85):  # the default suite's time
-        # stretching's energy planner is on a knife edge near 0.85 d (it rides the bounds; from
-        # x = 0.69 on it fails verification, benchmarks/README.md): that gait counts only if it verifies
-        gait = planner.solve((fraction * d, 0.0, 0.0), throw=False)
-        assert gait.succeeded or fraction > 0.5, fraction
-        if gait.succeeded:
-            assert gait.efficiency(FORWARD) <= best.efficiency() * (1 + 1e-6), fraction
+    gait = planner.solve((0.5 * d, 0.0, 0.0))  # farther ones: test_efficiency_optimum_beats_every_energy_optimal_gait, benchmarks
+    assert gait.efficiency(FORWARD) <= best.efficiency() * (1 + 1e-6)
     assert best.optimality.quantity == "efficiency" and best.optimality.energies[0] == pytest.approx(-best.solver.runs[best.solver.chosen].objective)
 
 
