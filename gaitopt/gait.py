@@ -111,6 +111,20 @@ class Verification:
     energy_tolerance: float = DEFAULT_ENERGY_TOLERANCE
     bound_violation: float = 0.0  # a default: gait files written before it was checked still load
 
+    def exceeded(self) -> list[str]:
+        """The checks that fail, as ``"name value > tolerance"`` texts: empty when it passes (the rule of ``passed``).
+
+        A NaN error (a failed integration) fails its check.
+        """
+        checks = [
+            ("pose_error_norm", self.pose_error_norm, self.tolerance),
+            ("loop_closure", self.loop_closure, self.tolerance),
+            ("collocation_error", self.collocation_error, self.tolerance),
+            ("energy_error", self.energy_error, self.energy_tolerance),
+            ("bound_violation", self.bound_violation, self.tolerance),
+        ]
+        return [f"{name} {value:g} > {limit:g}" for name, value, limit in checks if not value <= limit]
+
     def bounds_note(self) -> str:
         """How far the shapes leave the model's bounds, for people; empty within the tolerance
         (IPOPT's bound relaxation leaves ~1e-11 on gaits that ride a bound)."""
@@ -150,7 +164,10 @@ class Verification:
             for k in data if k not in ("pose_error", "passed", "integrator")
         }
         pose_error = tuple(_real({"pose_error": e}, "pose_error", where="verification field", allow_nan=True) for e in errors)
-        return cls(**{**data, **numbers, "pose_error": pose_error})
+        record = cls(**{**data, **numbers, "pose_error": pose_error})
+        if record.passed and record.exceeded():  # a hand-edited or corrupted record; `gaitopt verify` re-checks the gait
+            raise InputError(f"passed is true, but {', '.join(record.exceeded())} (its tolerance)")
+        return record
 
 
 @dataclass(frozen=True)

@@ -113,12 +113,12 @@ class SolverOptions:
         Largest accepted verified pose error, loop closure and collocation disagreement.
     compile
         Evaluate the per-interval functions as compiled C (needs a C compiler and a fixed
-        duration): the same numbers, each IPOPT iteration about twice as fast, for seconds of
-        compiling once per model (cached on disk, :mod:`gaitopt._compiled`). ``None`` (the
-        default) compiles where that pays for itself, the searches that solve every candidate
-        loop on the full mesh (``objective="efficiency"``, the displacement within
-        ``max_energy``), when a C compiler is found and the duration is fixed; the planner's
-        ``options.compile`` says what it chose.
+        duration): the same operations (common subexpressions shared, so equal to rounding),
+        each IPOPT iteration about twice as fast, for seconds of compiling once per model
+        (cached on disk, :mod:`gaitopt._compiled`). ``None`` (the default) compiles where that
+        pays for itself, the searches that solve every candidate loop on the full mesh
+        (``objective="efficiency"``, the displacement within ``max_energy``), when a C compiler
+        is found and the duration is fixed; the planner's ``options.compile`` says what it chose.
     progress
         ``True`` prints every IPOPT iteration; a callable ``f(iteration, objective,
         infeasibility)`` receives them; ``False`` is silent.

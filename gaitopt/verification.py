@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import contextlib
 import io
+from dataclasses import replace
 
 import casadi as ca
 import numpy as np
@@ -227,11 +228,7 @@ def verify_polynomials(
     # free stroke's end was once left unbounded)
     dense = np.einsum("mj,kjn->kmn", basis(degree, scheme).values(np.linspace(0.0, 1.0, _BOUND_SAMPLES)), node_shapes)
     outside = float(max(np.max(np.asarray(sw.lower) - dense, initial=0.0), np.max(dense - np.asarray(sw.upper), initial=0.0)))
-    passed = bool(
-        np.linalg.norm(err) <= tolerance and closure <= tolerance and coll <= tolerance and e_err <= energy_tolerance
-        and outside <= tolerance
-    )
-    return Verification(
+    record = Verification(
         pose_error=tuple(float(e) for e in err),
         pose_error_norm=float(np.linalg.norm(err)),
         loop_closure=closure,
@@ -242,10 +239,11 @@ def verify_polynomials(
         rtol=float(rtol),
         atol=float(atol),
         tolerance=float(tolerance),
-        passed=passed,
+        passed=False,
         energy_tolerance=float(energy_tolerance),
         bound_violation=outside,
     )
+    return replace(record, passed=not record.exceeded())
 
 
 def interval_defects(gait: Gait, *, rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL) -> np.ndarray:

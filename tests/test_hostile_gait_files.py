@@ -92,6 +92,9 @@ BAD_VALUES = [
     ("verification", ("rtol", -1), "'verification' is malformed: verification field 'rtol' must be a positive number, got -1"),
     ("verification", ("pose_error", [1]), "'verification' is malformed: pose_error must be 3 numbers, got [1]"),
     ("verification", ("loop_closure", -1.0), "verification field 'loop_closure' must be a non-negative number (or NaN), got -1.0"),
+    # a record that says it passed must meet its own tolerances (a NaN error fails its check)
+    ("verification", ("loop_closure", 0.5), "'verification' is malformed: passed is true, but loop_closure 0.5 > "),
+    ("verification", ("energy_error", math.nan), "'verification' is malformed: passed is true, but energy_error nan > "),
     ("duration", 1e-300, "gait key 'duration' = 1e-300 is outside [1e-06, 1e+06]"),
 ]
 
