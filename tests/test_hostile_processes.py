@@ -166,8 +166,9 @@ def test_ctrl_c_stops_a_plan_whose_starts_run_in_threads(tmp_path):
     assert "Traceback" not in err and "KeyboardInterrupt" not in err and not out.exists()
 
 
-# the serial case is slow for the default suite's time (test_sweep.py interrupts and resumes a serial sweep)
-@pytest.mark.parametrize("workers", [pytest.param(1, marks=pytest.mark.slow), 2])
+# slow for the default suite's time (10.5 s each); test_ctrl_c_stops_a_plan_exits_130_and_writes_nothing is in it
+@pytest.mark.slow
+@pytest.mark.parametrize("workers", [1, 2])
 def test_ctrl_c_stops_a_sweep_records_nothing_false_and_resume_completes(serial, tmp_path, workers):
     spec = write(tmp_path, SWEEP, "s.toml")
     out = tmp_path / "r.jsonl"
@@ -194,8 +195,9 @@ def test_ctrl_c_stops_a_sweep_records_nothing_false_and_resume_completes(serial,
 # ------------------------------------------------------------------ kind 3: partial last line
 @pytest.mark.parametrize(
     "tail",
-    # the last three (slow) are NULs alone, NULs after a partial line and around a newline: the same reader, other bytes
-    [b'{"id": "abc", "sta', pytest.param(b"\0" * 4096, marks=pytest.mark.slow), pytest.param(b'{"id": "ab' + b"\0" * 100, marks=pytest.mark.slow),
+    # all slow: the default suite's time (the first, through the command, 6.9 s and the shared serial sweep 9.5 s);
+    # the last three are NULs alone, NULs after a partial line and around a newline: the same reader, other bytes
+    [pytest.param(b'{"id": "abc", "sta', marks=pytest.mark.slow), pytest.param(b"\0" * 4096, marks=pytest.mark.slow), pytest.param(b'{"id": "ab' + b"\0" * 100, marks=pytest.mark.slow),
      pytest.param(b"\0\0\n\0\0", marks=pytest.mark.slow)],
     ids=["partial line", "NUL bytes", "partial line and NULs", "NULs around a newline"],
 )

@@ -45,8 +45,8 @@ def test_mirror_and_reversal_maps_are_exact(library):
         assert v.energy == pytest.approx(g.energy, rel=1e-6), label
 
 
-MODELS = [  # (model, relative tolerance)
-    ("stretching", 1e-5),
+MODELS = [  # (model, relative tolerance); all slow for the default suite's time (stretching's took 13.6 s)
+    pytest.param("stretching", 1e-5, marks=pytest.mark.slow),
     pytest.param("sliding", 1e-5, marks=pytest.mark.slow),
     # growing: measured, the inverse target (and its mirror image) end 0.18% above the target
     # itself: a neighbouring local minimum that the default screen does not leave

@@ -136,7 +136,8 @@ def test_farthest_gait_within_the_efficiency_optimums_energy_is_that_optimum(pur
 
 # stretching from the (default) free start: its fixed-start plan takes twice as long (20 s against
 # 9 s compiled, benchmarks/problem_forms.py) and refines the same way; the sliding case plans from the reference shape
-@pytest.mark.parametrize("name, start", [("sliding", "reference"), pytest.param("stretching", None, marks=pytest.mark.slow)])
+@pytest.mark.slow  # the default suite's time (sliding 13 s): test_efficiency_optimum_beats_every_energy_optimal_gait plans Purcell's
+@pytest.mark.parametrize("name, start", [("sliding", "reference"), ("stretching", None)])
 def test_most_efficient_gait_with_pinned_transverse_verifies_on_the_default_mesh(name, start):
     """These optima ride the shape bounds and fail verification on the default 40 intervals;
     refining around the failed gait's own defects (each time) and re-solving from it verifies.
