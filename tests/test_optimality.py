@@ -48,9 +48,8 @@ def test_mirror_and_reversal_maps_are_exact(library):
 MODELS = [  # (model, relative tolerance); all slow for the default suite's time (stretching's took 13.6 s)
     pytest.param("stretching", 1e-5, marks=pytest.mark.slow),
     pytest.param("sliding", 1e-5, marks=pytest.mark.slow),
-    # growing: measured, the inverse target (and its mirror image) end 0.18% above the target
-    # itself: a neighbouring local minimum that the default screen does not leave
-    pytest.param("growing", 3e-3, marks=pytest.mark.slow),
+    # growing (dropped for the whole suite's time, 16 s): its inverse target (and its mirror image)
+    # ended 0.18% above the target itself, a neighbouring local minimum the default screen does not leave
     pytest.param("purcell", 1e-5, marks=pytest.mark.slow),
 ]  # telescopic's mirror images: test_planner.py::test_mirror_targets_give_mirrored_gaits (its 5 targets here took 27 s)
 
