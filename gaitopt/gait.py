@@ -165,8 +165,9 @@ class Verification:
         }
         pose_error = tuple(_real({"pose_error": e}, "pose_error", where="verification field", allow_nan=True) for e in errors)
         record = cls(**{**data, **numbers, "pose_error": pose_error})
-        if record.passed and record.exceeded():  # a hand-edited or corrupted record; `gaitopt verify` re-checks the gait
-            raise InputError(f"passed is true, but {', '.join(record.exceeded())} (its tolerance)")
+        failed = record.exceeded()
+        if record.passed and failed:  # a hand-edited or corrupted record; `gaitopt verify` re-checks the gait
+            raise InputError(f"passed is true, but {', '.join(failed)} (its tolerance)")
         return record
 
 
