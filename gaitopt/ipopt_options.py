@@ -12,12 +12,11 @@ IPOPT itself on a one-variable problem, and the linear solver by solving that pr
 
 from __future__ import annotations
 
-import contextlib
-import io
 import math
 from dataclasses import dataclass
 from typing import Any, Mapping
 
+from ._capture import captured
 from .errors import InputError
 
 # linear solvers a CasADi wheel ships; the HSL ones (ma27, ma57, ma77, ma86, ma97) and
@@ -148,8 +147,7 @@ def _quiet_ipopt(fn: Any) -> tuple[Any, RuntimeError | None, str]:
     Returns its result (``None`` if it raised), the RuntimeError it raised, and the text printed.
     """
     result, error = None, None
-    buffer = io.StringIO()
-    with contextlib.redirect_stdout(buffer):
+    with captured() as buffer:
         try:
             result = fn()
         except RuntimeError as exc:

@@ -21,14 +21,13 @@ the user's ``s(t)``, measured between the nodes, must be below ``shape_tolerance
 
 from __future__ import annotations
 
-import contextlib
-import io
 from dataclasses import dataclass, replace
 from typing import Any, Callable, Sequence, Union
 
 import numpy as np
 
 from . import _interrupt as interrupt, se2
+from ._capture import captured
 from ._collocation import basis
 from ._simulate import DEFAULT_ATOL, DEFAULT_RTOL, check_tolerance
 from .body import Swimmer, check_integer, check_positive, degrees_hint, real_array
@@ -141,6 +140,9 @@ def _shape_function(sw: Swimmer, source: Any, duration: float, periodic: bool) -
                     value = source(float(ti))
                 except (TypeError, ValueError) as exc:
                     raise InputError(f"shapes(t) must return {n} numbers, failed at t = {ti:g}: {exc}") from None
+                except Exception as exc:  # the user's own error (a KeyError, a ZeroDivisionError): kept, with where it arose
+                    exc.add_note(f"raised by the shapes(t) given to gaitopt.simulate_gait, at t = {ti:g}")
+                    raise
                 if value is None:  # it would read as nan
                     raise InputError(f"shapes(t) must return {n} numbers ({', '.join(sw.shape_names)}), got None at t = {ti:g}")
                 s = real_array(f"shapes(t) at t = {ti:g}", value, f"{n} numbers ({', '.join(sw.shape_names)})").reshape(-1)
@@ -275,6 +277,10 @@ def simulate_gait(
         ``check_bounds=False`` outside the bounds).
     ShapeBoundsError
         The gait leaves the model's shape bounds (with ``check_bounds``).
+    Exception
+        Any other exception a callable ``shapes`` raises (a ``KeyError``, a
+        ``ZeroDivisionError``: the caller's own error) propagates as it is, with a note
+        of the time ``t`` at which it arose; a ``TypeError`` or ``ValueError`` is an InputError.
     """
     if not isinstance(swimmer, Swimmer):
         raise InputError(f"swimmer must be a gaitopt Swimmer, got {type(swimmer).__name__}")
@@ -331,11 +337,10 @@ def simulate_gait(
     state = np.concatenate([nodes[0, 0], np.zeros(3)])
     node_poses = np.zeros((N, d + 1, 3))
     energy = 0.0
-    chatter = io.StringIO()  # CasADi prints CVODES's complaints; the error reports its last one instead
     for k in range(N):
         node_poses[k, 0] = state[n:]
         try:
-            with contextlib.redirect_stdout(chatter), contextlib.redirect_stderr(chatter):
+            with captured():  # CasADi prints CVODES's complaints; the error reports its last one instead
                 out = interrupt.call(F, x0=state, p=nodes[k].T.ravel(order="F"))  # Ctrl-C is a KeyboardInterrupt
         except RuntimeError as exc:  # CVODES gave up: the model is singular or stiff at these shapes
             raise InputError(

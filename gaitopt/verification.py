@@ -12,14 +12,13 @@ polynomials leave the model's shape bounds.
 
 from __future__ import annotations
 
-import contextlib
-import io
 from dataclasses import replace
 
 import casadi as ca
 import numpy as np
 
 from . import _interrupt as interrupt
+from ._capture import captured
 from .body import Swimmer, check_positive
 from ._collocation import basis
 from .errors import InputError
@@ -199,9 +198,8 @@ def verify_polynomials(
     first_cycle_end = None
     h_T = np.diff(mesh) * duration  # interval durations
     label = f"{INTEGRATOR_LABEL}, rtol={rtol:g}, atol={atol:g}"
-    chatter = io.StringIO()  # CasADi prints the integrator's complaints; the result reports them
     try:
-        with contextlib.redirect_stdout(chatter), contextlib.redirect_stderr(chatter):
+        with captured():  # CasADi prints the integrator's complaints; the result reports them
             for c in range(cycles):
                 out = interrupt.call(F, x0=state, p=P)  # Ctrl-C is a KeyboardInterrupt, not a failed integration
                 xf = np.asarray(out["xf"])

@@ -222,3 +222,11 @@ def test_no_harmonics_from_plain_lists_and_a_callable_returning_none():
     assert still.cos.shape == (0, 2) and np.allclose(still.shapes(np.array([0.0, 0.3]), 1.0), [[0.1, 0.2], [0.1, 0.2]])
     with pytest.raises(errors.InputError, match="must return 2 numbers \\(alpha_1, alpha_2\\), got None at t = 0"):
         simulate_gait(models.purcell(), lambda t: None, 1.0)
+
+
+def test_a_callables_own_error_propagates_with_the_time_it_arose():
+    """A bug in the user's s(t) stays a bug of theirs (not an InputError), and says where it happened."""
+    table = {0.0: (0.1, 0.2)}
+    with pytest.raises(KeyError) as info:
+        simulate_gait(models.purcell(), lambda t: table[t], 1.0)
+    assert any("raised by the shapes(t) given to gaitopt.simulate_gait, at t = " in note for note in info.value.__notes__)
