@@ -6,9 +6,10 @@ measured stroke) is given as the shape ``s(t)`` over one cycle of duration ``T``
 * a callable ``shapes(t) -> s`` (numbers in, n numbers out; never a string to evaluate);
 * :class:`Fourier` coefficients, ``s(t) = mean + sum_k (cos_k cos(k w t) + sin_k sin(k w t))``
   with ``w = 2 pi / T``;
-* sampled points ``s(t_j)`` at ``t_j = j T / (m - 1)``, ``j = 0 .. m - 1`` (the first and
-  last equal for a periodic gait): interpolated trigonometrically when periodic, by a
-  piecewise-cubic Hermite curve otherwise.
+* sampled points ``s(t_j)``, ``j = 0 .. m - 1`` (the first and last equal for a periodic
+  gait), at ``t_j = j T / (m - 1)`` or at given ``times`` (a measured stroke): equally
+  spaced ones are interpolated trigonometrically when periodic; otherwise (a free stroke,
+  or given times) by a piecewise-cubic Hermite curve, whose pieces the polynomials follow.
 
 :func:`simulate_gait` interpolates ``s`` by the collocation polynomials of a
 :class:`Gait` (Radau points of degree d on N equal intervals, so the cycle's end is a
@@ -107,30 +108,55 @@ def _fourier_from_samples(samples: np.ndarray) -> Fourier:
     return Fourier(c[0].real, cos.reshape(-1, values.shape[1]), sin.reshape(-1, values.shape[1]))
 
 
-def _hermite(samples: np.ndarray, duration: float) -> Callable[[np.ndarray], np.ndarray]:
-    """Piecewise-cubic Hermite interpolant of samples at equal times, slopes by central differences."""
+def _hermite(samples: np.ndarray, times: np.ndarray, periodic: bool) -> Callable[[np.ndarray], np.ndarray]:
+    """Piecewise-cubic Hermite interpolant of samples at increasing ``times``, slopes by
+    (non-uniform, second-order) central differences; a periodic one's wrap around the cycle."""
     m = samples.shape[0]
-    h = duration / (m - 1)
-    slopes = np.gradient(samples, h, axis=0)
+    if periodic:  # the neighbours of t_0 = 0 and t_{m-1} = T are t_{m-2} - T and T + t_1
+        T = times[-1]
+        t_ext = np.concatenate([[times[-2] - T], times, [T + times[1]]])
+        slopes = np.gradient(np.vstack([samples[-2], samples, samples[1]]), t_ext, axis=0)[1:-1]
+    else:
+        slopes = np.gradient(samples, times, axis=0)
 
     def shapes(t: np.ndarray) -> np.ndarray:
-        x = np.clip(np.asarray(t, float) / h, 0.0, m - 1)
-        k = np.minimum(np.floor(x).astype(int), m - 2)
-        r = (x - k)[:, None]
+        t = np.clip(np.asarray(t, float), times[0], times[-1])
+        k = np.clip(np.searchsorted(times, t, side="right") - 1, 0, m - 2)
+        h = (times[k + 1] - times[k])[:, None]
+        r = (t[:, None] - times[k][:, None]) / h
         h00, h10, h01, h11 = 2 * r**3 - 3 * r**2 + 1, r**3 - 2 * r**2 + r, -2 * r**3 + 3 * r**2, r**3 - r**2
         return h00 * samples[k] + h10 * h * slopes[k] + h01 * samples[k + 1] + h11 * h * slopes[k + 1]
 
     return shapes
 
 
-def _shape_function(sw: Swimmer, source: Any, duration: float, periodic: bool) -> tuple[Callable[[np.ndarray], np.ndarray], int]:
-    """A vectorised ``s(t)`` (leading axis over t) from any accepted form, and its number of
-    piecewise-cubic pieces (0 when it is smooth)."""
+def _sample_times(times: Any, m: int, duration: float) -> np.ndarray | None:
+    """The checked sample times (m increasing numbers from 0 to T), or ``None`` when they are equally spaced."""
+    t = real_array("times", times, f"{m} increasing numbers from 0 to the duration {duration:g}, one per sample").reshape(-1)
+    if t.size != m or not np.all(np.isfinite(t)):
+        raise InputError(f"times must be {m} finite numbers, one per sample, got {t.size}: {times!r}")
+    if t[0] != 0.0 or abs(t[-1] - duration) > 1e-12 * duration:
+        raise InputError(f"times must run from 0 to the duration {duration:g}, got {t[0]:g} to {t[-1]:g}")
+    steps = np.diff(t)
+    if np.any(steps <= 0):
+        j = int(np.argmax(steps <= 0))
+        raise InputError(f"times must increase: t[{j}] = {t[j]:g}, t[{j + 1}] = {t[j + 1]:g}")
+    t[-1] = duration
+    return None if np.allclose(t, np.linspace(0.0, duration, m), rtol=0.0, atol=1e-12 * duration) else t
+
+
+def _shape_function(
+    sw: Swimmer, source: Any, duration: float, periodic: bool, times: Any = None
+) -> tuple[Callable[[np.ndarray], np.ndarray], np.ndarray | None]:
+    """A vectorised ``s(t)`` (leading axis over t) from any accepted form, and the ends of its
+    piecewise-cubic pieces as fractions of the cycle (``None`` when it is smooth)."""
     n = sw.n_shape
+    if times is not None and (callable(source) or isinstance(source, (Fourier, str))):
+        raise InputError("times are the times of sampled shapes: give them with an (m, n) array of samples, not with a callable or Fourier coefficients")
     if isinstance(source, Fourier):
         if source.mean.size != n:
             raise InputError(f"Fourier coefficients have {source.mean.size} shape variables; {sw.name} has {n} ({', '.join(sw.shape_names)})")
-        return (lambda t: source.shapes(t, duration)), 0
+        return (lambda t: source.shapes(t, duration)), None
     if callable(source):
 
         def shapes(t: np.ndarray) -> np.ndarray:
@@ -151,25 +177,29 @@ def _shape_function(sw: Swimmer, source: Any, duration: float, periodic: bool) -
                 out.append(s)
             return np.array(out)
 
-        return shapes, 0
+        return shapes, None
     if isinstance(source, str):
         raise InputError("shapes must be a callable, Fourier coefficients or sampled points; a string is never evaluated")
     samples = real_array("shapes", source, f"a callable, Fourier coefficients or an (m, {n}) array of sampled shapes")
     if samples.ndim != 2 or samples.shape[1] != n or samples.shape[0] < 3 or not np.all(np.isfinite(samples)):
         raise InputError(f"sampled shapes must be a finite (m, {n}) array with m >= 3 ({', '.join(sw.shape_names)}), got shape {samples.shape}")
+    t = None if times is None else _sample_times(times, samples.shape[0], duration)
     if periodic:
         gap = float(np.max(np.abs(samples[-1] - samples[0])))
         if gap > PERIODIC_RTOL * max(1.0, float(np.max(np.abs(samples)))):
             raise InputError(
                 f"the sampled gait is not periodic: its last sample differs from its first by {gap:.3g} "
-                "(samples are at t_j = j T / (m - 1), the last at T; periodic=False, periodic = false in [prescribed], for a free stroke)"
+                "(the last sample is at T; periodic=False, periodic = false in [prescribed], for a free stroke)"
             )
-        fourier = _fourier_from_samples(samples)
-        return (lambda t: fourier.shapes(t, duration)), 0
-    return _hermite(samples, duration), samples.shape[0] - 1
+        if t is None:
+            fourier = _fourier_from_samples(samples)
+            return (lambda tt: fourier.shapes(tt, duration)), None
+    if t is None:
+        t = np.linspace(0.0, duration, samples.shape[0])
+    return _hermite(samples, t, periodic), t / duration
 
 
-def _overshoot_note(source: Any, periodic: bool, i: int, lower: float, upper: float) -> str:
+def _overshoot_note(source: Any, smooth: bool, i: int, lower: float, upper: float) -> str:
     """For sampled shapes whose variable ``i`` lies inside ``[lower, upper]`` at every sample: the
     end of a bounds message saying that the curve through them overshoots between the samples."""
     if callable(source) or isinstance(source, Fourier):
@@ -177,7 +207,7 @@ def _overshoot_note(source: Any, periodic: bool, i: int, lower: float, upper: fl
     samples = np.asarray(source, dtype=float)
     if not np.all((samples[:, i] >= lower) & (samples[:, i] <= upper)):
         return ""
-    curve = "trigonometric interpolant" if periodic else "Hermite curve"
+    curve = "trigonometric interpolant" if smooth else "Hermite curve"
     return f"; the samples lie inside, but the {curve} through them overshoots between them: give more samples near the bounds"
 
 
@@ -200,7 +230,7 @@ def check_cycles(cycles: Any, periodic: Any) -> int:
     return cycles
 
 
-def validate_shapes(swimmer: Swimmer, shapes: ShapeSource, duration: float, periodic: bool = True) -> None:
+def validate_shapes(swimmer: Swimmer, shapes: ShapeSource, duration: float, periodic: bool = True, times: Sequence[float] | None = None) -> None:
     """Check a shape source's form and size (and a sampled gait's closure) without simulating it.
 
     Parameters
@@ -213,13 +243,15 @@ def validate_shapes(swimmer: Swimmer, shapes: ShapeSource, duration: float, peri
         The cycle duration ``T``.
     periodic
         Whether the gait must close.
+    times
+        The sample times of sampled shapes (see :func:`simulate_gait`).
 
     Raises
     ------
     InputError
         As :func:`simulate_gait` would, for the shape source.
     """
-    _shape_function(swimmer, shapes, check_duration("duration", duration), bool(periodic))
+    _shape_function(swimmer, shapes, check_duration("duration", duration), bool(periodic), times)
 
 
 def simulate_gait(
@@ -229,6 +261,7 @@ def simulate_gait(
     cycles: int = 1,
     *,
     periodic: bool = True,
+    times: Sequence[float] | None = None,
     intervals: int = 64,
     degree: int = 4,
     shape_tolerance: float = DEFAULT_SHAPE_TOLERANCE,
@@ -245,17 +278,23 @@ def simulate_gait(
         The model.
     shapes
         The shape ``s(t)`` over one cycle, ``t`` in ``[0, T]``: a callable of a number,
-        :class:`Fourier` coefficients, or an (m, n) array of samples at ``t_j = j T / (m - 1)``.
+        :class:`Fourier` coefficients, or an (m, n) array of samples (at ``t_j = j T / (m - 1)``
+        unless ``times`` are given).
     duration
         The cycle duration ``T``.
     cycles
         Number K of repetitions (1 for a free stroke).
     periodic
         Whether ``s(T) = s(0)`` (checked; ``False`` for a free stroke, with its end free).
+    times
+        The times of sampled shapes, ``0 = t_0 < t_1 < ... < t_{m-1} = T`` (default: equally
+        spaced). Unequal ones are interpolated by a piecewise-cubic Hermite curve (periodic
+        when the gait is), equal ones as without ``times``.
     intervals, degree
         The collocation polynomials (N intervals, Radau points of degree d) that represent the
-        gait. For samples of a free stroke, N is rounded up to a multiple of the m - 1 pieces
-        of their Hermite curve, which the polynomials then represent exactly.
+        gait. For samples interpolated by a Hermite curve (a free stroke, or given unequal
+        times), N is rounded up to a multiple of its m - 1 pieces, each split into equal
+        intervals, so the polynomials (degree at least 3) represent the curve exactly.
     shape_tolerance
         Largest accepted distance between the polynomials and ``s(t)`` between the nodes.
     check_bounds
@@ -296,14 +335,18 @@ def simulate_gait(
     if degree > MAX_DEGREE:
         raise InputError(f"degree must be at most {MAX_DEGREE}, got {degree}")
     sw, n, N, d = swimmer, swimmer.n_shape, intervals, degree
-    s_of_t, pieces = _shape_function(sw, shapes, T, bool(periodic))
-    if pieces:  # a Hermite curve of that many cubic pieces: align the intervals with them
+    s_of_t, breaks = _shape_function(sw, shapes, T, bool(periodic), times)
+    if breaks is not None:  # a Hermite curve of cubic pieces: split each into equal intervals
+        pieces = breaks.size - 1
         N = pieces * -(-N // pieces)
         d = max(d, 3)
         check_limit("intervals", N, "intervals (at least one per piece between samples)")
+        q = N // pieces
+        mesh = np.concatenate([np.linspace(a, b_, q + 1)[:-1] for a, b_ in zip(breaks[:-1], breaks[1:])] + [[1.0]])
+    else:
+        mesh = np.linspace(0.0, 1.0, N + 1)
 
     b = basis(d, SCHEME)
-    mesh = np.linspace(0.0, 1.0, N + 1)
     tau = mesh[:-1, None] + np.diff(mesh)[:, None] * b.tau[None, :]  # (N, d + 1)
     nodes = s_of_t((tau * T).ravel()).reshape(N, d + 1, n)
     if periodic:
@@ -324,7 +367,7 @@ def simulate_gait(
                 raise ShapeBoundsError(
                     f"the gait's {var} ranges over [{lo:g}, {hi:g}], outside the model's bounds [{sw.lower[i]:g}, {sw.upper[i]:g}] "
                     "(check_bounds=False, check_bounds = false in [prescribed], simulates it anyway)" + degrees_hint(hi if hi > sw.upper[i] else lo, sw.lower[i], sw.upper[i], var)
-                    + _overshoot_note(shapes, periodic, i, sw.lower[i], sw.upper[i])
+                    + _overshoot_note(shapes, breaks is None, i, sw.lower[i], sw.upper[i])
                 )
     interpolation_error = float(np.max(np.abs(poly - dense)))
     if interpolation_error > tol:

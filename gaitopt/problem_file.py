@@ -138,7 +138,8 @@ PRESCRIBED = (
     Key("mean", "list", "Fourier coefficients: the mean shape", "-", "mean = [0.0, 0.0]"),
     Key("cos", "list of lists", "coefficients of cos(k w t), w = 2 pi / T, k = 1, 2, ... (one shape each)", "-", "cos = [[0.3, 0.0]]"),
     Key("sin", "list of lists", "coefficients of sin(k w t)", "-", "sin = [[0.0, 0.3]]"),
-    Key("samples", "list of lists", "instead of mean, cos, sin: shapes at t_j = j T / (m - 1), j = 0 .. m - 1", "-", "samples = [[0, 0], [0.3, 0], [0, 0]]"),
+    Key("samples", "list of lists", "instead of mean, cos, sin: shapes at t_j = j T / (m - 1), j = 0 .. m - 1 (or at `times`)", "-", "samples = [[0, 0], [0.3, 0], [0, 0]]"),
+    Key("times", "list", "with samples: their times, 0 = t_0 < t_1 < ... < t_(m-1) = T (unequal ones: a piecewise-cubic Hermite curve)", "equally spaced", "times = [0.0, 0.3, 1.0]"),
     Key("rtol", NUMBER, "relative tolerance of the simulation and its verification (CVODES), in (0, 1)", f"{DEFAULT_RTOL:g}", "rtol = 1e-12"),
     Key("atol", NUMBER, "absolute tolerance of the simulation and its verification (CVODES), in (0, 1)", f"{DEFAULT_ATOL:g}", "atol = 1e-13"),
     Key("shape_tolerance", NUMBER, "largest accepted distance between the gait's polynomials and s(t)", f"{DEFAULT_SHAPE_TOLERANCE:g}", "shape_tolerance = 1e-5"),
@@ -589,6 +590,12 @@ def _prescribed_problem(
             raise file_error(p, f"prescribed.{key} must be a list of shapes (lists of {sw.n_shape} numbers), got {value!r}")
         return [[number_in_file(p, x, f"prescribed.{key}", variables) for x in r] for r in value]
 
+    if "times" in table:
+        if "samples" not in table:
+            raise file_error(p, "prescribed.times are the times of prescribed.samples: give samples = [[...], ...] with them")
+        if not isinstance(table["times"], list):
+            raise file_error(p, f"prescribed.times must be a list of numbers, one per sample, got {table['times']!r}")
+        kw["times"] = [number_in_file(p, x, "prescribed.times", variables) for x in table["times"]]
     if "samples" in table:
         shapes: Any = rows("samples")  # a list of lists, checked by validate_shapes below (ragged ones too)
     else:
@@ -604,7 +611,7 @@ def _prescribed_problem(
         except InputError as exc:
             raise file_error(p, f"[prescribed]: {exc}") from None
     try:
-        validate_shapes(sw, shapes, kw["duration"], kw.get("periodic", True))
+        validate_shapes(sw, shapes, kw["duration"], kw.get("periodic", True), kw.get("times"))
     except InputError as exc:
         raise file_error(p, f"[prescribed]: {exc}") from None
     kw["shapes"] = shapes

@@ -230,3 +230,61 @@ def test_a_callables_own_error_propagates_with_the_time_it_arose():
     with pytest.raises(KeyError) as info:
         simulate_gait(models.purcell(), lambda t: table[t], 1.0)
     assert any("raised by the shapes(t) given to gaitopt.simulate_gait, at t = " in note for note in info.value.__notes__)
+
+
+def test_samples_at_unequal_times_follow_the_gait_they_sample():
+    """A measured stroke: samples at unequal times (clustered where the shape moves fast) give the
+    gait of the smooth s(t) they sample, to the Hermite curve's O(h^4) accuracy, and the polynomials
+    pass through every sample (the pieces' ends are mesh points)."""
+    sw = models.purcell()
+    s0 = sw.reference_shape
+    fourier = _ellipse(s0, np.array([0.3, 0.0]), np.array([0.0, 0.3]))
+    smooth = simulate_gait(sw, fourier, 1.0)
+    errs = []
+    for m in (41, 81):
+        u = np.linspace(0.0, 1.0, m)
+        times = u - 0.08 * np.sin(2 * np.pi * u)  # increasing, from 0 to 1, unequal steps
+        gait = simulate_gait(sw, fourier.shapes(times, 1.0), 1.0, times=times)
+        assert gait.status is Status.PRESCRIBED and gait.verification.passed
+        assert np.unique(np.round(np.diff(gait.mesh), 12)).size > 1  # the mesh follows the unequal pieces
+        shapes_at_samples, _, _ = gait.sample(times)
+        np.testing.assert_allclose(shapes_at_samples, fourier.shapes(times, 1.0), atol=1e-12)
+        errs.append(np.linalg.norm(gait.cycle_displacement - smooth.cycle_displacement))
+    assert errs[0] < 1e-3 * np.linalg.norm(smooth.cycle_displacement)
+    assert errs[0] / errs[1] > 8  # fourth order: 16 when the steps halve
+
+
+def test_equally_spaced_times_are_the_default():
+    sw = models.purcell()
+    t = np.linspace(0.0, 2.0, 21)
+    closed = np.column_stack([0.3 * np.sin(np.pi * t), 0.3 * (1 - np.cos(np.pi * t))])
+    free = np.column_stack([0.5 * np.sin(np.pi * t / 2), -0.2 * t])
+    for samples, periodic in ((closed, True), (free, False)):
+        a = simulate_gait(sw, samples, 2.0, periodic=periodic)
+        b = simulate_gait(sw, samples, 2.0, periodic=periodic, times=t)
+        np.testing.assert_allclose(b.node_shapes, a.node_shapes, atol=1e-14)
+        np.testing.assert_allclose(b.cycle_displacement, a.cycle_displacement, atol=1e-13)
+
+
+@pytest.mark.parametrize(
+    "times, message",
+    [
+        ([0.0, 0.5, 1.0], "times must be 5 finite numbers, one per sample, got 3"),
+        ([0.0, 0.2, 0.2, 0.7, 1.0], r"times must increase: t\[1\] = 0.2, t\[2\] = 0.2"),
+        ([0.1, 0.2, 0.5, 0.7, 1.0], "times must run from 0 to the duration 1, got 0.1 to 1"),
+        ([0.0, 0.2, 0.5, 0.7, 0.9], "times must run from 0 to the duration 1, got 0 to 0.9"),
+        ([0.0, 0.2, float("nan"), 0.7, 1.0], "times must be 5 finite numbers"),
+        ("0 0.2 0.5 0.7 1", "times must be"),
+    ],
+)
+def test_bad_sample_times_are_input_errors(times, message):
+    samples = [[0.0, 0.0], [0.2, 0.1], [0.1, 0.3], [-0.1, 0.1], [0.0, 0.0]]
+    with pytest.raises(errors.InputError, match=message):
+        simulate_gait(models.purcell(), samples, 1.0, times=times)
+
+
+def test_times_only_with_samples():
+    fourier = Fourier([0.0, 0.0], [[0.3, 0.0]], [[0.0, 0.3]])
+    for source in (fourier, lambda t: fourier.shapes([t], 1.0)[0]):
+        with pytest.raises(errors.InputError, match="times are the times of sampled shapes"):
+            simulate_gait(models.purcell(), source, 1.0, times=[0.0, 1.0])

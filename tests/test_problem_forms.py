@@ -337,6 +337,10 @@ PURCELL = 'model = "purcell"\n'
         (PURCELL + '[prescribed]\nduration = 1.0\nrtol = 2.0\nsamples = [[0, 0], [0.1, 0], [0, 0]]\n', "\\[prescribed\\]: rtol must be in \\(0, 1\\)"),
         (PURCELL + '[prescribed]\nduration = 1.0\ncycles = 0\nsamples = [[0, 0], [0.1, 0], [0, 0]]\n', "\\[prescribed\\]: cycles must be an integer >= 1"),
         (PURCELL + '[prescribed]\nduration = 1.0\ncycles = 2\nperiodic = false\nsamples = [[0, 0], [0.1, 0], [0.2, 0]]\n', "\\[prescribed\\]: a free stroke \\(periodic=False\\) is one horizon: cycles must be 1"),
+        (PURCELL + '[prescribed]\nduration = 1.0\ntimes = [0, 1]\nmean = [0, 0]\ncos = [[0.1, 0]]\nsin = [[0, 0.1]]\n', "prescribed.times are the times of prescribed.samples"),
+        (PURCELL + '[prescribed]\nduration = 1.0\ntimes = 1.0\nsamples = [[0, 0], [0.1, 0], [0, 0]]\n', "prescribed.times must be a list of numbers"),
+        (PURCELL + '[prescribed]\nduration = 1.0\ntimes = [0, 0.7, 0.5]\nsamples = [[0, 0], [0.1, 0], [0, 0]]\n', "\\[prescribed\\]: times must run from 0 to the duration 1, got 0 to 0.5"),
+        (PURCELL + '[prescribed]\nduration = 1.0\ntimes = [0, 0.7, 0.5, 1]\nsamples = [[0, 0], [0.1, 0], [0.1, 0.1], [0, 0]]\n', "\\[prescribed\\]: times must increase: t\\[1\\] = 0.7, t\\[2\\] = 0.5"),
     ],
 )
 def test_problem_files_refuse_wrong_combinations_naming_the_file(tmp_path, text, words):
@@ -378,6 +382,21 @@ def test_prescribed_problem_file_through_the_cli(tmp_path, capsys):
     text = capsys.readouterr().out
     assert "prescribed" in text and "speed" in text and "efficiency" in text
     assert main(["verify", str(out)]) == 0
+
+
+def test_a_prescribed_file_takes_sample_times(tmp_path):
+    """Samples of a measured stroke at unequal times: the file's gait is simulate_gait's with those times."""
+    from gaitopt import load_problem, simulate_gait, solve_problem
+
+    path = tmp_path / "measured.toml"
+    path.write_text(PURCELL + '[prescribed]\nduration = 1.0\ntimes = [0, 0.1, 0.4, 0.8, 1]\nsamples = [[0, 0], [0.2, 0.1], [0.1, 0.3], [-0.1, 0.1], [0, 0]]\n')
+    problem = load_problem(path)
+    assert problem.prescribed["times"] == [0.0, 0.1, 0.4, 0.8, 1.0]
+    gait = solve_problem(problem)
+    direct = simulate_gait(models.purcell(), [[0, 0], [0.2, 0.1], [0.1, 0.3], [-0.1, 0.1], [0, 0]], 1.0, times=[0, 0.1, 0.4, 0.8, 1])
+    assert gait.status is Status.PRESCRIBED and gait.verification.passed
+    np.testing.assert_allclose(gait.cycle_displacement, direct.cycle_displacement, atol=1e-14)
+    np.testing.assert_allclose(gait.sample(np.array([0.1, 0.4, 0.8]))[0], [[0.2, 0.1], [0.1, 0.3], [-0.1, 0.1]], atol=1e-12)
 
 
 def test_displacement_problem_file_through_the_cli(tmp_path, capsys):
