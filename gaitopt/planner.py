@@ -105,6 +105,24 @@ class _Attempt:
         return self.status in _CONVERGED
 
 
+# What halving an interval is predicted to divide its local error by (refined_mesh): 4 for
+# a kink of the control inside it (an error of order h^2); the smooth parts gain h^(d+1)
+# (16 for d = 3) and more. A maximised objective's re-solve (displacement, efficiency) takes
+# 16: with 4 its meshes went far beyond the tolerance (stretching's most efficient forward
+# gait, fixed start: N = 90, defects summing to 9.1e-6, then 189 with 6e-8). Measured with 16
+# against 4 (session 15; all verified, the same optima to 0.04%, growing's 0.59761 on 47
+# intervals against 0.59786 on 53): that gait 12.6 s against 17.5 s (N = 123 against 189),
+# from the free start 7.4 / 9.3 s (104 / 134), sliding 4.2 / 5.5 s and 4.1 / 4.8 s, growing
+# 4.6 / 5.0 s, Purcell 4.5 / 5.8 s, telescopic 13.2 / 14.4 s (63 / 89); 8 fell between, and up
+# to 2 N halvings per refinement gained nothing. An energy to a target keeps 4: there a gait
+# that still fails after the refinements sends the planner to its second search, with
+# repeated strokes, which finds the far targets' better minima; with 16, stretching to
+# (0.8, 0, 0) verified its first search's energy 50.96 on the third refinement instead of
+# the second search's 39.47 (to (0.6, 0, 0) 16 gave the same gait in 22.7 s against 27.9 s).
+REDUCTION_AT_A_KINK = 4.0
+REDUCTION_MAXIMISED = 16.0
+
+
 def objective_decade(objective: float) -> int:
     """The power of ten ``k >= 0`` that brings a small objective to order one: ``10^k |f|`` in [0.3, 3).
 
@@ -120,15 +138,27 @@ def objective_decade(objective: float) -> int:
     return max(0, int(np.round(-np.log10(f))))
 
 
-def refined_mesh(mesh: np.ndarray, defects: np.ndarray, tolerance: float, reduction: float = 4.0) -> np.ndarray:
+def refined_mesh(mesh: np.ndarray, defects: np.ndarray, tolerance: float, reduction: float = REDUCTION_AT_A_KINK) -> np.ndarray:
     """Halve, repeatedly, the intervals of ``mesh`` whose local errors ``defects`` are largest.
 
-    Halving an interval is predicted to divide its error by ``reduction`` (4: a kink of the
-    control inside it, the usual reason for a failed verification; smooth parts gain far
-    more), shared between the halves. The largest predicted error is halved until their sum
-    is below ``tolerance / 4``, with at most ``N`` halvings; where the error is a kink, this
-    adds a few levels of small intervals around it and leaves the rest alone. The neighbours
-    of every refined interval are halved once as well, so the mesh grows to at most ``3 N``.
+    Halving an interval is predicted to divide its error by ``reduction``, shared between
+    the halves. The largest predicted error is halved until their sum is below
+    ``tolerance / 4``, with at most ``N`` halvings; where the error is a kink of the control
+    (the usual reason for a failed verification), this adds a few levels of small intervals
+    around it and leaves the rest alone. The neighbours of every refined interval are
+    halved once as well, so the mesh grows to at most ``3 N``.
+
+    Parameters
+    ----------
+    mesh
+        The N + 1 interval ends, from 0 to 1.
+    defects
+        The local error of each interval (:func:`gaitopt.verification.interval_defects`).
+    tolerance
+        The verification's tolerance.
+    reduction
+        The predicted gain of one halving: 4 for a kink (:data:`REDUCTION_AT_A_KINK`); the
+        planner's re-solves of a maximised objective take :data:`REDUCTION_MAXIMISED`.
     """
     mesh, defects = np.asarray(mesh, float), np.asarray(defects, float)
     heap = [(-e, a, b) for e, a, b in zip(defects, mesh[:-1], mesh[1:])]
@@ -883,7 +913,8 @@ class Planner:
 
     def _refine(self, stage: _Stage, defects: np.ndarray) -> _Stage:
         """The stage on a mesh refined around the worst intervals of a failed gait, given their ``defects`` (:func:`refined_mesh`). Built once per mesh."""
-        fine = refined_mesh(stage.transcription.mesh, defects, self.options.verify_tolerance)
+        reduction = REDUCTION_AT_A_KINK if self.problem.needs_target else REDUCTION_MAXIMISED  # see REDUCTION_MAXIMISED
+        fine = refined_mesh(stage.transcription.mesh, defects, self.options.verify_tolerance, reduction)
         key = fine.tobytes()
         if key not in self._refined:
             if len(self._refined) >= _MAX_CACHED_STAGES:
