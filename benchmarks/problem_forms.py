@@ -14,9 +14,12 @@
    The efficiency plans compile by default (``compile=None``); the run uses an empty cache of
    compiled libraries and times each efficiency plan's first run (which compiles, for a model's
    first) apart from the timed run.
+   A third efficiency row: the free start with ``search="growth"`` (the best loop's optimum
+   grown to ``d >= 1.5 d*`` and freed).
 2. Figure: efficiency against metric length for Purcell's, the sliding and the stretching swimmer:
    the energy-optimal forward gaits to a row of distances (each a feasible gait of the
-   efficiency problem), with the efficiency optimum marked.
+   efficiency problem), with the efficiency optimum (fixed start) marked, by the default search
+   and by ``search="growth"``.
 3. Speed goal: each new problem file (``problems/purcell_most_efficient.toml``,
    ``stretching_fastest_turn.toml``, ``purcell_free_stroke.toml``) planned in this run, its
    time divided by that of the README's main problem (``problems/stretching_forward.toml``),
@@ -94,6 +97,7 @@ def table_rows(reference: dict) -> list[dict]:
         for form, options in (
             ("most efficient", {"objective": "efficiency", "start": "reference"}),  # the default start is free
             ("most efficient, free start", {"objective": "efficiency", "start": "free"}),
+            ("most efficient, free start, growth", {"objective": "efficiency", "start": "free", "search": "growth"}),
             (f"fastest, |u| <= {RATE:g}", {"objective": "displacement", "max_rate": RATE}),
         ):
             first = None
@@ -122,15 +126,20 @@ def figure_data() -> dict:
     for name in FIGURE_MODELS:
         sw = models.create(name)
         best = gaitopt.plan(sw, None, objective="efficiency", direction=FORWARD, transverse="zero", start="reference")
+        grown = gaitopt.plan(sw, None, objective="efficiency", direction=FORWARD, transverse="zero", start="reference", search="growth")
         planner = gaitopt.Planner(sw)
         family = []
         for d in FRACTIONS * best.cycle_displacement[0]:
             gait = planner.solve((d, 0.0, 0.0), throw=False)
             if gait.succeeded:
                 family.append({"distance": float(d), "efficiency": gait.efficiency(FORWARD), "metric_length": metric_length(gait)})
-        data[name] = {"optimum": {"efficiency": best.efficiency(), "metric_length": metric_length(best)}, "energy_optimal": family}
+        data[name] = {
+            "optimum": {"efficiency": best.efficiency(), "metric_length": metric_length(best)},
+            "growth": {"efficiency": grown.efficiency(), "metric_length": metric_length(grown), "distance": float(grown.cycle_displacement[0])},
+            "energy_optimal": family,
+        }
         top = max((f["efficiency"] for f in family), default=float("nan"))
-        print(f"  {name}: optimum {best.efficiency():.4g}; energy-optimal family up to {top:.4g}", flush=True)
+        print(f"  {name}: optimum {best.efficiency():.4g}, with search='growth' {grown.efficiency():.4g}; energy-optimal family up to {top:.4g}", flush=True)
     return data
 
 
@@ -195,7 +204,8 @@ def write(rows: list[dict], fig: dict, speed: dict) -> None:
         fam = d["energy_optimal"]
         top = max(fam, key=lambda f: f["efficiency"]) if fam else None
         lines.append(
-            f"- {name}: efficiency optimum {d['optimum']['efficiency']:.4g}; the best of {len(fam)} energy-optimal gaits"
+            f"- {name}: efficiency optimum {d['optimum']['efficiency']:.4g}, with `search=\"growth\"` {d['growth']['efficiency']:.4g}"
+            f" (d = {d['growth']['distance']:.3g}); the best of {len(fam)} energy-optimal gaits"
             + (f" {top['efficiency']:.4g} (to x = {top['distance']:.3g})." if top else ": none verified.")
         )
     ref = speed["reference"]
@@ -220,6 +230,7 @@ def write(rows: list[dict], fig: dict, speed: dict) -> None:
         fam = d["energy_optimal"]
         ax.plot([f["metric_length"] for f in fam], [f["efficiency"] for f in fam], "o-", label="energy-optimal gaits to x = d (T = 1)")
         ax.plot(d["optimum"]["metric_length"], d["optimum"]["efficiency"], "*", ms=16, label="efficiency optimum")
+        ax.plot(d["growth"]["metric_length"], d["growth"]["efficiency"], "P", ms=12, label='efficiency optimum, search="growth"')
         ax.set_xlabel("metric length of the loop, int sqrt(u^T M u) dt")
         ax.set_ylabel("efficiency d / sqrt(E T)")
         ax.set_title(name)

@@ -23,7 +23,8 @@ symbolic inverse makes the Hessian of the Lagrangian several times more expensiv
   Lifting ``e`` keeps the Hessian block diagonal: the objective's own Hessian touches
   only ``g(1)`` and ``e``.
 
-A target pose, periodicity and the end shape of a free stroke are linear constraints; an
+A target pose, periodicity and the end shape of a free stroke are linear constraints (and,
+on request, the displacement ``d`` as a row whose bounds a run may set); an
 energy budget (``max_energy``) and the efficiency's energy row are the only nonlinear rows
 besides the collocation residuals, and come last.
 
@@ -87,10 +88,15 @@ class Transcription:
     """
 
     def __init__(
-        self, problem: PlanningProblem, intervals: int, degree: int, scheme: str, *, mesh: np.ndarray | None = None, compile: bool = False
+        self, problem: PlanningProblem, intervals: int, degree: int, scheme: str, *, mesh: np.ndarray | None = None, compile: bool = False,
+        displacement_row: bool = False,
     ) -> None:
         self.problem = problem
         self.compiled = bool(compile)
+        # a row d = w . g(1), unbounded in lbg/ubg (the planner's growth step bounds it per run): a
+        # target-free objective with a direction only; None otherwise (see displacement_row)
+        self.displacement_row: int | None = None
+        self._with_displacement_row = bool(displacement_row) and not problem.needs_target and problem.direction is not None
         # interval widths in normalised time (summing to 1); uniform unless refined locally
         self.widths = np.full(intervals, 1.0 / intervals) if mesh is None else np.diff(np.asarray(mesh, float))
         self._H = ca.DM(self.widths).T  # 1 x N, mapped over the intervals
@@ -225,6 +231,11 @@ class Transcription:
                 ineqs += [ca.vec(rate_b)]
                 lbg += [-cap]
                 ubg += [cap]
+        if self._with_displacement_row:  # linear in the final pose nodes, so among the constant-Jacobian rows
+            self.displacement_row = n_eq + sum(int(i.numel()) for i in ineqs)
+            ineqs.append(self.displacement(g_final))
+            lbg.append(np.array([-np.inf]))
+            ubg.append(np.array([np.inf]))
         costs = (ca.sum2(energy), ca.sum2(effort), ca.sum2(null_effort))
         rows, lo_rows, hi_rows = self._energy_rows(costs, T, w)
         if rows is not None:

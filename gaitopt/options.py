@@ -146,7 +146,11 @@ class SolverOptions:
         mesh (its optimum is a loop
         of any size, which neither the ranking nor the coarse mesh foresees), so does the
         displacement within ``max_energy`` (every candidate loop), and the displacement under a
-        rate bound alone solves its ``starts`` best-ranked loops.
+        rate bound alone solves its ``starts`` best-ranked loops. ``"growth"`` (the efficiency
+        with a ``direction`` only): the screen's search, then its best optimum ``d*`` solved
+        again with ``d >= 1.5 d*`` and freed, which reaches the optima of larger loops that no
+        candidate loop leads to (stretching's most efficient forward gait: see
+        :data:`gaitopt.planner.GROWTH`), at the cost of two more runs and often a finer mesh.
     """
 
     starts: int = 4

@@ -86,6 +86,20 @@ _REFINE: dict[str, Any] = {"mu_strategy": "monotone", "mu_init": 1e-7}
 _SECANT_MIN_COS = 0.9
 _SECANT_MAX_STEP = 1.5
 _CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+# The growth step of the efficiency's search (search="growth"): its best optimum d* (on the
+# base mesh) solved again with the displacement held at d >= GROWTH d*, which is the
+# energy-optimal gait there, and then freed. The candidate loops through the start shape reach
+# the optima of small loops; this reaches those of larger ones. Measured (session 15, each
+# model forward with the transverse motion pinned, against search="screen"): stretching's free
+# start 0.12283 -> 0.13304 (18.4 s against 7.8 s; above the energy-optimal gait to x = 0.779,
+# 0.1269, which beat the screen's answer) and fixed start 0.11815 -> 0.15580 (33.3 s against
+# 12.7 s, d = 3.42: more strokes, the fixed start's missing maximiser), the 4-link swimmer's
+# fixed start 0.07444 -> 0.07911, growing's free start 0.83100 -> 0.83274; sliding, telescopic,
+# Purcell unchanged (1-2 s more). By hand, energy-optimal gaits to 1.5 d* and 2 d* planned from
+# the screen's answer and freed found the same or less (except telescopic's fixed start,
+# 0.07571), 2 d* nothing that 1.5 d* did not. Not the default: the larger gaits need finer
+# meshes, and the plan took 2.4-2.6x as long for stretching.
+GROWTH = 1.5
 
 
 @dataclass(eq=False)  # compared by identity (runs may share a label; their arrays cannot be compared with ==)
@@ -99,6 +113,7 @@ class _Attempt:
     iterations: int
     violation: float
     solve_time: float
+    eligible: bool = True  # may be the answer (not a growth step's run that gained nothing, see Planner._grown)
 
     @property
     def converged(self) -> bool:
@@ -227,11 +242,13 @@ class _Stage:
     It keeps the last two verified solutions on this mesh for warm starts.
     """
 
-    def __init__(self, problem: PlanningProblem, discretisation: Discretisation, options: SolverOptions) -> None:
+    def __init__(self, problem: PlanningProblem, discretisation: Discretisation, options: SolverOptions, displacement_row: bool = False) -> None:
         t0 = time.perf_counter()
         self.problem, self.discretisation, self.options = problem, discretisation, options
         d = discretisation
-        self.transcription = tr = Transcription(problem, d.intervals, d.degree, d.scheme, mesh=d.mesh, compile=options.compile)
+        self.transcription = tr = Transcription(
+            problem, d.intervals, d.degree, d.scheme, mesh=d.mesh, compile=options.compile, displacement_row=displacement_row
+        )
         self._hessian = tr.hessian_function()
         self._jacobian = tr.jacobian_function()
         self._gradient = tr.gradient_function()
@@ -294,19 +311,25 @@ class _Stage:
         return self._refine_solver
 
     def run(
-        self, solver: ca.Function, label: str, x0: np.ndarray, p: np.ndarray, lam_x: Any = 0, lam_g: Any = 0, in_thread: bool = False
+        self, solver: ca.Function, label: str, x0: np.ndarray, p: np.ndarray, lam_x: Any = 0, lam_g: Any = 0, in_thread: bool = False,
+        displacement_floor: float | None = None,
     ) -> _Attempt:
-        """One IPOPT run from ``x0`` (with multipliers for a warm start); ``in_thread``: a worker of :meth:`run_all`."""
+        """One IPOPT run from ``x0`` (with multipliers for a warm start); ``in_thread``: a worker of :meth:`run_all`;
+        ``displacement_floor``: a lower bound on ``d`` (a stage built with the displacement row only)."""
         tr = self.transcription
         if self._progress is not None:
             self._progress.iteration = 0
         t = time.perf_counter()
-        args = dict(x0=x0, p=p, lbx=tr.lbx, ubx=tr.ubx, lbg=tr.lbg, ubg=tr.ubg, lam_x0=lam_x, lam_g0=lam_g)
+        lbg = tr.lbg
+        if displacement_floor is not None:
+            lbg = lbg.copy()
+            lbg[tr.displacement_row] = displacement_floor
+        args = dict(x0=x0, p=p, lbx=tr.lbx, ubx=tr.ubx, lbg=lbg, ubg=tr.ubg, lam_x0=lam_x, lam_g0=lam_g)
         out = solver(**args) if in_thread else interrupt.call(solver, **args)  # SIGINT reaches the main thread only
         elapsed = time.perf_counter() - t
         st = solver.stats()
         g = np.asarray(out["g"]).ravel()
-        viol = float(np.max(np.maximum(tr.lbg - g, 0) + np.maximum(g - tr.ubg, 0), initial=0.0))
+        viol = float(np.max(np.maximum(lbg - g, 0) + np.maximum(g - tr.ubg, 0), initial=0.0))
         return _Attempt(
             label,
             np.asarray(out["x"]).ravel(),
@@ -552,9 +575,11 @@ class Planner:
           every candidate loop, and its images under the problem's symmetries and time reversal,
           solved on a coarse mesh of 12 intervals, :mod:`gaitopt._search`), ``"symmetric"`` (the
           screen of the target's symmetric counterparts too, mapped back; the gait's
-          ``optimality`` says whether they agreed) or ``"none"`` (the former default). The
-          efficiency objective's search (either of the first two) solves every distinct
-          candidate loop that moves along the direction on the full mesh instead, and the
+          ``optimality`` says whether they agreed), ``"none"`` (the former default) or, for the
+          efficiency with a ``direction``, ``"growth"``. The efficiency objective's search (any
+          but ``"none"``) solves every distinct candidate loop that moves along the direction on
+          the full mesh instead (``"growth"`` then solves its best optimum ``d*`` again with
+          ``d >= 1.5 d*`` and frees it: the optima of larger loops, :data:`GROWTH`), and the
           displacement's within ``max_energy`` every candidate loop (backward ones included: two
           of Purcell's found its optimum); under a rate bound alone the displacement's starts are
           its best-ranked loops. When a screened search
@@ -615,6 +640,11 @@ class Planner:
             raise InputError("discretisation must be a Discretisation and solver a SolverOptions")
         if solver.compile and problem.free_duration:
             raise InputError("compile=True needs a fixed duration; a free duration (objective 'time' or a range) uses CasADi's own derivatives")
+        if solver.search is Search.GROWTH and not (problem.objective == "efficiency" and problem.direction is not None):
+            raise InputError(
+                f"search='growth' grows the best optimum of objective='efficiency' along its direction; got objective={problem.objective!r}"
+                + (", direction=None" if problem.objective == "efficiency" else "") + " (search='screen' is the default)"
+            )
         if solver.compile is None:
             solver = replace(solver, compile=_compiles_by_default(problem))
         if solver.check_controllability and _closed_path(problem):
@@ -635,6 +665,7 @@ class Planner:
         self._stage = self._base  # the mesh that solves the next target
         self._refined: dict[bytes, _Stage] = {}
         self._coarse: _Stage | None = None  # the global search's coarse mesh, built on first use
+        self._growth: _Stage | None = None  # the efficiency's growth step's NLP (with the displacement row), built on first use
         self.build_time = time.perf_counter() - t0
 
     @property
@@ -835,10 +866,36 @@ class Planner:
                 loops = guesses.objective_loops(pb, s0, _search.ALL_LOOPS)
                 screen = ([], len(loops))
             attempts += stage.run_all([(loop.label, stage.guess_from_loop(loop, s0)) for loop in loops], p)
+            if screen is not None and self.options.search is Search.GROWTH and stage is self._base:
+                attempts += self._grown(stage, attempts, p)
         if not attempts:  # issue 16: no loop from the brackets (e.g. the scallop, controllability unchecked)
             towards = f"reaches towards ({', '.join(f'{float(v):g}' for v in g_c)})" if pb.needs_target else f"increases the {pb.objective}"
             raise PlanningError(f"no initial loop {towards}: the brackets at s0 vanish (see gaitopt.controllability)")
         return attempts, screen
+
+    def _grown(self, stage: _Stage, attempts: list[_Attempt], p: np.ndarray) -> list[_Attempt]:
+        """The growth step of the efficiency's search (:data:`GROWTH`): the best converged run,
+        re-solved with ``d >= GROWTH d*`` and then without it; one attempt (both runs' iterations),
+        eligible as the answer only if it beats that run by more than ``DISTINCT_RTOL``; none
+        when nothing converged or the best does not move forward."""
+        best = min((a for a in attempts if a.converged), key=lambda a: a.objective, default=None)
+        if best is None:
+            return []
+        d = float(np.dot(self.problem.direction, np.asarray(stage.transcription.final_pose(best.x)).ravel()))
+        if not d > 0:
+            return []
+        if self._growth is None:  # the same NLP with the displacement as a row, built on first use
+            self._growth = _Stage(self.problem, self.discretisation, self.options, displacement_row=True)
+            self.build_time += self._growth.build_time
+        label = f"grown to {GROWTH:g} d of {best.label}"
+        grown = self._growth.run(self._growth.solver, label, best.x, p, displacement_floor=GROWTH * d)
+        if not grown.converged:
+            return [grown]
+        freed = stage.run(stage.solver, f"{label}, freed", grown.x, p)
+        # no better than the best loop (e.g. that loop run twice per cycle, of the same efficiency):
+        # not the answer, whose refinement would cost more for nothing (measured: Purcell's free start, 31 s against 3 s)
+        gained = freed.converged and freed.objective < best.objective - _search.DISTINCT_RTOL * abs(best.objective)
+        return [replace(freed, iterations=grown.iterations + freed.iterations, solve_time=grown.solve_time + freed.solve_time, eligible=gained)]
 
     def _coarse_stage(self) -> _Stage:
         """The coarse mesh of the global search (:mod:`gaitopt._search`), built once."""
@@ -864,7 +921,8 @@ class Planner:
                 others = others[1:]  # the best of the first mesh failed verification and became the answer, refined
             values = _search.distinct([answer.objective] + [r.objective for r in others], key=float)
             values = [-values[0]] + sorted((-v for v in values[1:]), reverse=True)
-            label = Search.SCREEN.value if screened is not None else "warm start" if any(r.label == "warm start" for r in runs) else Search.NONE.value
+            searched = Search.GROWTH if self.options.search is Search.GROWTH else Search.SCREEN
+            label = searched.value if screened is not None else "warm start" if any(r.label == "warm start" for r in runs) else Search.NONE.value
             tried = screened[1] if screened is not None else len(runs) - straight
             return OptimalityEvidence(label, tried, len(values), tuple(values), quantity=pb.objective, straight=straight)
         K = pb.cycles
@@ -898,7 +956,7 @@ class Planner:
         For a maximised displacement only the best converged run counts: a worse local
         optimum that verifies is not the answer (the best one is refined instead).
         """
-        converged = sorted((a for a in attempts if a.converged), key=lambda a: a.objective)
+        converged = sorted((a for a in attempts if a.converged and a.eligible), key=lambda a: a.objective)
         if not self.problem.needs_target:
             converged = converged[:1]
         first_failed: _Candidate | None = None

@@ -154,6 +154,38 @@ def test_most_efficient_gait_with_pinned_transverse_verifies_on_the_default_mesh
     assert best.optimality.quantity == "efficiency" and best.optimality.energies[0] == pytest.approx(-best.solver.runs[best.solver.chosen].objective)
 
 
+@pytest.mark.slow
+def test_the_growth_search_reaches_past_every_candidate_loops_optimum():
+    """Stretching's most efficient forward gait from the free start: every candidate loop's optimum
+    (through s0) is a small loop; search="growth" solves the best of them again with d >= 1.5 d*,
+    frees it, and finds a larger loop more efficient by 8% (0.1228 -> 0.1330, both verified), where
+    the default search refines the best loop's. The verified efficiency is the gait's own d / sqrt(E T)."""
+    sw = models.stretching()
+    screen = plan(sw, None, objective="efficiency", direction=FORWARD, transverse="zero")
+    grown = plan(sw, None, objective="efficiency", direction=FORWARD, transverse="zero", search="growth")
+    assert grown.status is Status.OPTIMAL and grown.verification.passed and grown.optimality.search == "growth"
+    first_mesh = [r for r in grown.solver.runs if r.intervals == 40 and r.converged]
+    assert min(first_mesh, key=lambda r: r.objective).label.startswith("grown")  # the best on 40 intervals, refined into the answer
+    loops = [r for r in first_mesh if not r.label.startswith("grown")]
+    assert len(loops) >= 6 and max(-r.objective for r in loops) < screen.efficiency(FORWARD) * 1.01
+    assert grown.efficiency(FORWARD) > 1.05 * screen.efficiency(FORWARD)
+    assert grown.cycle_displacement[0] > 1.3 * screen.cycle_displacement[0]
+    d, v = grown.cycle_displacement[0], grown.verification
+    assert grown.efficiency(FORWARD) == pytest.approx(d / np.sqrt(v.energy * grown.duration), rel=1e-3)
+
+
+def test_the_growth_search_is_for_the_efficiency_along_a_direction():
+    """It grows the displacement d = w . g_c: refused, before anything is built, where there is no such d to grow."""
+    sw = models.purcell()
+    for options, words in (
+        ({}, "got objective='energy'"),
+        ({"objective": "efficiency"}, "got objective='efficiency', direction=None"),
+        ({"objective": "displacement", "direction": FORWARD, "max_rate": 1.0}, "got objective='displacement'"),
+    ):
+        with pytest.raises(errors.InputError, match=f"search='growth' grows the best optimum of objective='efficiency' along its direction; {words}"):
+            Planner(sw, search="growth", **options)
+
+
 @pytest.mark.parametrize("name", ["stretching", "purcell"])
 def test_efficiency_starts_move_forward_a_backward_loop_by_its_reversal(name):
     """A loop run backwards moves by exactly g^-1; the efficiency starts with it instead of the backward loop."""
