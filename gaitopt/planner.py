@@ -91,14 +91,15 @@ _CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 # energy-optimal gait there, and then freed. The candidate loops through the start shape reach
 # the optima of small loops; this reaches those of larger ones. Measured (session 15, each
 # model forward with the transverse motion pinned, against search="screen"): stretching's free
-# start 0.12283 -> 0.13304 (18.4 s against 7.8 s; above the energy-optimal gait to x = 0.779,
-# 0.1269, which beat the screen's answer) and fixed start 0.11815 -> 0.15580 (33.3 s against
+# start 0.12283 -> 0.13304 (18.4 s against 7.8 s; session 14's energy-optimal gait to x = 0.779,
+# 0.1269, had beaten the screen's answer) and fixed start 0.11815 -> 0.15580 (33.3 s against
 # 12.7 s, d = 3.42: more strokes, the fixed start's missing maximiser), the 4-link swimmer's
 # fixed start 0.07444 -> 0.07911, growing's free start 0.83100 -> 0.83274; sliding, telescopic,
-# Purcell unchanged (1-2 s more). By hand, energy-optimal gaits to 1.5 d* and 2 d* planned from
-# the screen's answer and freed found the same or less (except telescopic's fixed start,
-# 0.07571), 2 d* nothing that 1.5 d* did not. Not the default: the larger gaits need finer
-# meshes, and the plan took 2.4-2.6x as long for stretching.
+# Purcell unchanged (1-2 s more). By hand, a separate energy plan to 1.5 d* from the screen's
+# answer, then freed, reached other optima: stretching's free start 0.1398 and telescopic's
+# fixed start 0.07571 (more), stretching's fixed start 0.1279 (less); 2 d* found nothing that
+# 1.5 d* did not. Not the default: the larger gaits need finer meshes, and the plan took
+# 2.4-2.6x as long for stretching.
 GROWTH = 1.5
 
 

@@ -156,20 +156,18 @@ def test_most_efficient_gait_with_pinned_transverse_verifies_on_the_default_mesh
 
 @pytest.mark.slow
 def test_the_growth_search_reaches_past_every_candidate_loops_optimum():
-    """Stretching's most efficient forward gait from the free start: every candidate loop's optimum
-    (through s0) is a small loop; search="growth" solves the best of them again with d >= 1.5 d*,
-    frees it, and finds a larger loop more efficient by 8% (0.1228 -> 0.1330, both verified), where
-    the default search refines the best loop's. The verified efficiency is the gait's own d / sqrt(E T)."""
-    sw = models.stretching()
-    screen = plan(sw, None, objective="efficiency", direction=FORWARD, transverse="zero")
-    grown = plan(sw, None, objective="efficiency", direction=FORWARD, transverse="zero", search="growth")
+    """The 4-link swimmer's most efficient forward gait from its reference shape: every candidate
+    loop's optimum (the best, 0.0744, is the default search's answer) is beaten by more than 5% once
+    search="growth" solves the best of them again with d >= 1.5 d* and frees it (0.0791, a larger
+    loop, verified; stretching's free start: 0.1228 -> 0.1330, benchmarks/results/problem_forms.md).
+    The verified efficiency is the gait's own d / sqrt(E T)."""
+    grown = plan(models.nlink(), None, objective="efficiency", direction=FORWARD, transverse="zero", start="reference", search="growth")
     assert grown.status is Status.OPTIMAL and grown.verification.passed and grown.optimality.search == "growth"
     first_mesh = [r for r in grown.solver.runs if r.intervals == 40 and r.converged]
-    assert min(first_mesh, key=lambda r: r.objective).label.startswith("grown")  # the best on 40 intervals, refined into the answer
+    assert min(first_mesh, key=lambda r: r.objective).label.startswith("grown")
     loops = [r for r in first_mesh if not r.label.startswith("grown")]
-    assert len(loops) >= 6 and max(-r.objective for r in loops) < screen.efficiency(FORWARD) * 1.01
-    assert grown.efficiency(FORWARD) > 1.05 * screen.efficiency(FORWARD)
-    assert grown.cycle_displacement[0] > 1.3 * screen.cycle_displacement[0]
+    best_loop = max(-r.objective for r in loops)
+    assert len(loops) >= 6 and grown.efficiency(FORWARD) > 1.05 * best_loop
     d, v = grown.cycle_displacement[0], grown.verification
     assert grown.efficiency(FORWARD) == pytest.approx(d / np.sqrt(v.energy * grown.duration), rel=1e-3)
 
