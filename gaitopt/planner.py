@@ -882,7 +882,8 @@ class Planner:
         best = min((a for a in attempts if a.converged), key=lambda a: a.objective, default=None)
         if best is None:
             return []
-        d = float(np.dot(self.problem.direction, np.asarray(stage.transcription.final_pose(best.x)).ravel()))
+        tr = stage.transcription
+        d = float(tr.displacement(tr.final_pose(best.x)))  # the quantity the growth row bounds
         if not d > 0:
             return []
         if self._growth is None:  # the same NLP with the displacement as a row, built on first use

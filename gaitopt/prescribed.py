@@ -12,8 +12,8 @@ measured stroke) is given as the shape ``s(t)`` over one cycle of duration ``T``
   or given times) by a piecewise-cubic Hermite curve, whose pieces the polynomials follow.
 
 :func:`simulate_gait` interpolates ``s`` by the collocation polynomials of a
-:class:`Gait` (Radau points of degree d on N equal intervals, so the cycle's end is a
-node), integrates the pose ``g' = g A(s) u`` and the energy along that polynomial with
+:class:`Gait` (Radau points of degree d on N intervals, equal ones or each Hermite piece's
+split equally, so the cycle's end is a node), integrates the pose ``g' = g A(s) u`` and the energy along that polynomial with
 CVODES, and returns a Gait with status ``"prescribed"``: every plot, ``save``,
 :func:`gaitopt.verify` and the CLI take it. The polynomial is the gait; its distance from
 the user's ``s(t)``, measured between the nodes, must be below ``shape_tolerance``
@@ -132,7 +132,7 @@ def _hermite(samples: np.ndarray, times: np.ndarray, periodic: bool) -> Callable
 
 def _sample_times(times: Any, m: int, duration: float) -> np.ndarray | None:
     """The checked sample times (m increasing numbers from 0 to T), or ``None`` when they are equally spaced."""
-    t = real_array("times", times, f"{m} increasing numbers from 0 to the duration {duration:g}, one per sample").reshape(-1)
+    t = real_array("times", times, f"{m} increasing numbers from 0 to the duration {duration:g}, one per sample").reshape(-1).copy()  # its end is set below: not the caller's array
     if t.size != m or not np.all(np.isfinite(t)):
         raise InputError(f"times must be {m} finite numbers, one per sample, got {t.size}: {times!r}")
     if t[0] != 0.0 or abs(t[-1] - duration) > 1e-12 * duration:

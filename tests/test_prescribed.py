@@ -288,3 +288,11 @@ def test_times_only_with_samples():
     for source in (fourier, lambda t: fourier.shapes([t], 1.0)[0]):
         with pytest.raises(errors.InputError, match="times are the times of sampled shapes"):
             simulate_gait(models.purcell(), source, 1.0, times=[0.0, 1.0])
+
+
+def test_the_callers_times_are_not_written_to():
+    """The last time is snapped to T within 1e-12 T: in a copy, not in the caller's array."""
+    times = np.array([0.0, 0.1, 0.4, 0.8, 1.0 - 1e-13])
+    before = times.copy()
+    simulate_gait(models.purcell(), [[0, 0], [0.2, 0.1], [0.1, 0.3], [-0.1, 0.1], [0, 0]], 1.0, times=times)
+    assert np.array_equal(times, before)
