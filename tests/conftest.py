@@ -6,8 +6,10 @@ import pytest
 from hypothesis import settings
 
 # Compiled libraries (gaitopt._compiled) of this test session go to a fresh directory, not the
-# user's cache; worker processes started by the tests inherit it.
-os.environ["GAITOPT_CACHE"] = tempfile.mkdtemp(prefix="gaitopt-test-cache-")
+# user's cache; worker processes started by the tests inherit it, and so do pytest-xdist's
+# workers (which share it: the cache is safe for concurrent writers), so each library is compiled once.
+if "PYTEST_XDIST_WORKER" not in os.environ:
+    os.environ["GAITOPT_CACHE"] = tempfile.mkdtemp(prefix="gaitopt-test-cache-")
 
 settings.register_profile("gaitopt", max_examples=20, deadline=None)
 settings.load_profile("gaitopt")
