@@ -396,9 +396,42 @@ class Transcription:
         lin = self._linear_constraints.expand()(wl, pl)
         J_lin = ca.Function("J", [wl, pl], [ca.jacobian(lin, wl)])(np.zeros(L.n_x), np.ones(L.n_p))  # constant
         jac = ca.vertcat(J_res, ca.MX(J_lin))
-        if self.n_energy_rows:  # the energy rows: gradients of the intervals' energies (CasADi's reverse mode)
-            jac = ca.vertcat(jac, ca.jacobian(self._energy_row_function(w, p), w))
+        if self.n_energy_rows:
+            jac = ca.vertcat(jac, self._energy_rows_jacobian(w, p))
         return ca.Function("constraint_jacobian", [w, p], [self.nlp_g(w, p), jac], ["x", "p"], ["g", "jac_g_x"])
+
+    def _energy_rows_jacobian(self, w: ca.MX, p: ca.MX) -> ca.MX:
+        """Jacobian of the energy rows (:meth:`_energy_rows`) in ``w``.
+
+        With T fixed, each row is ``sum_k c . costs_k / T`` (minus the lifted energy ``e``):
+        its Jacobian is assembled from one interval's gradient of its weighted costs, mapped
+        (compiled when asked for) and scattered, as the residuals' is. CasADi's reverse mode
+        through the whole mesh's graph, used with a free T, cost 1.7 ms of the Jacobian's
+        1.95 ms per evaluation (telescopic, N = 40, compiled), ~20% of an IPOPT iteration.
+        """
+        pb, L = self.problem, self.layout
+        if pb.free_duration:  # T couples every interval: CasADi's reverse mode
+            return ca.jacobian(self._energy_row_function(w, p), w)
+        N = L.intervals
+        S, G, Xi, z = self._interval_symbols()
+        weights = ca.SX.sym("weights", 3)
+        h = ca.SX.sym("h")
+        _, _, _, energy, effort, null_effort, _, _ = self.interval_function(S, G, Xi, h)
+        grad = ca.jacobian(weights[0] * energy + weights[1] * effort + weights[2] * null_effort, z)  # 1 x nz, sparse
+        entries = np.asarray(grad.sparsity().get_triplet()[1])
+        local = self._local(ca.Function("interval_cost_jacobian", [S, G, Xi, h, weights], [ca.vertcat(*grad.nonzeros())], {"cse": self.compiled}))
+        to_global = self._local_to_global()
+        cols = np.concatenate([to_global(entries, k) for k in range(N)])  # every variable belongs to one interval
+        T = p[L.n_p - 1]
+        rows = []
+        for r, c in enumerate(self._energy_row_weights()):
+            blocks = local.map(N, *_PARALLEL)(*self._mx_blocks(w), self._H, ca.repmat(ca.DM(c) / T, 1, N))
+            sparsity, order = _ccs(np.zeros(cols.size, dtype=int), cols, 1, L.n_x)
+            row = ca.MX(sparsity, ca.vec(blocks)[order])
+            if r == 0 and L.energy_index is not None:  # ... - e
+                row = row - ca.MX(ca.DM.triplet([0], [L.energy_index], [1.0], 1, L.n_x))
+            rows.append(row)
+        return ca.vertcat(*rows)
 
     def _cost_weights(self, T: ca.MX, lam_f: ca.MX | float = 1.0, lam_rows: ca.MX | None = None) -> ca.MX:
         """Weights of (energy, effort, null effort) per unit tau in the objective, times lam_f,
