@@ -2,7 +2,7 @@
 
 IPOPT returns local minima. The planner's global search (:mod:`gaitopt._search`) solves
 every candidate loop cheaply on a coarse mesh and refines the best few (for the efficiency
-objective: every distinct forward loop on the full mesh; for the displacement, every loop within
+objective: every distinct forward loop on half the mesh, its distinct optima on the full mesh; for the displacement, every loop within
 an energy budget and its best-ranked loops under a rate bound alone); the evidence records how many distinct
 local optima it met and their energies (or maximised values), so a user can see how
 contested the answer was, and, where the symmetric counterparts of the target were
@@ -19,7 +19,7 @@ from typing import Any, Mapping
 class Search(str, Enum):
     """The planner's global search (``Planner(search=...)``)."""
 
-    SCREEN = "screen"  # every candidate loop on a coarse mesh, the best few refined (default); the efficiency, the displacement within max_energy: every loop on the full mesh
+    SCREEN = "screen"  # every candidate loop on a coarse mesh, the best few refined (default); the efficiency, the displacement within max_energy: every loop on half the mesh, each distinct optimum on the full mesh
     SYMMETRIC = "symmetric"  # the screen, plus the symmetric counterparts of the target, mapped back (as SCREEN without a target)
     NONE = "none"  # the ``starts`` best-ranked loops on the full mesh only
     GROWTH = "growth"  # the efficiency with a direction: SCREEN's search, then its best optimum grown (d >= 1.5 d*) and freed
@@ -34,7 +34,7 @@ class OptimalityEvidence:
     search
         The search that ran (:class:`Search` value).
     candidates
-        Candidate loops tried (on the coarse mesh for the screen of a target; on the full mesh
+        Candidate loops tried (on the coarse mesh for the screen of a target; on half the mesh
         for the target-free objectives: every distinct forward loop for the efficiency, every
         loop for the displacement within ``max_energy``, the best-ranked ones under a rate
         bound alone).

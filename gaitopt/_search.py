@@ -11,6 +11,11 @@ IPOPT finds local minima, and different initial loops end in gaits of different 
 * **Screening.** Every candidate loop, solved on a coarse mesh with a loose tolerance,
   costs a fraction of a full solve; the coarse energies rank the local minima well enough
   to refine only the best few on the full mesh.
+* **Half the mesh.** The target-free objectives whose optima are loops of any size (the
+  efficiency, the displacement within an energy budget) ride the bounds with kinks that 12
+  intervals do not resolve, so the coarse energies cannot rank their optima; every candidate
+  loop is solved on half the planner's mesh instead, and every distinct optimum found there is
+  re-solved on the full mesh (:func:`every_loop`).
 """
 
 from __future__ import annotations
@@ -23,12 +28,12 @@ import numpy as np
 from . import _guesses as guesses, se2
 from ._collocation import basis
 from ._guesses import Symmetry
-from .gait import Gait, Status
+from .gait import Gait
 from .problem import cycle_displacement
 
 if TYPE_CHECKING:
     from .options import Discretisation, SolverOptions
-    from .planner import _Stage
+    from .planner import _Attempt, _Stage
     from .problem import PlanningProblem
 
 ALL_LOOPS = 1000  # more than there are candidate loops
@@ -149,6 +154,64 @@ def coarse_solver_options(options: "SolverOptions") -> "SolverOptions":
     return replace(options, starts=1, refine=0, compile=False, progress=False, check_controllability=False, ipopt={**options.ipopt, **COARSE_OPTIONS})
 
 
+HALF_MESH_MIN = 2 * COARSE_INTERVALS  # a mesh of fewer intervals is not halved: its loops run on it directly
+
+
+def half_discretisation(discretisation: "Discretisation") -> "Discretisation | None":
+    """The mesh of :func:`every_loop`: half the intervals (equal), the same polynomials; ``None``
+    for a mesh of fewer than :data:`HALF_MESH_MIN` intervals.
+
+    Parameters
+    ----------
+    discretisation
+        The planner's own discretisation.
+    """
+    from .options import Discretisation
+
+    if discretisation.intervals < HALF_MESH_MIN:
+        return None
+    return Discretisation(intervals=discretisation.intervals // 2, degree=discretisation.degree, scheme=discretisation.scheme)
+
+
+def every_loop(half: "_Stage", full: "_Stage", loops: list[guesses.Loop], g_c: np.ndarray) -> list["_Attempt"]:
+    """The global search of a target-free objective that solves every candidate loop: each loop
+    on ``half`` (:func:`half_discretisation`), then each distinct optimum found there (objectives
+    closer than :data:`DISTINCT_RTOL` are one) on ``full``, from that gait, by the monotone
+    barrier of a refined mesh; when none of those converges, every loop on ``full``.
+
+    An IPOPT iteration on half the mesh costs about half as much, and the loops' runs there
+    took fewer iterations: measured (session 16) on the most efficient forward gaits,
+    telescopic's free start 766 iterations against 1141, and 11 loops but 3 distinct optima;
+    the six models' answers were as good or better (stretching's free start 0.1240 against
+    0.1228, growing's 0.8321 against 0.8310), at 0.64-0.77x the time of the four slowest.
+
+    Parameters
+    ----------
+    half
+        The planner's stage on the half mesh.
+    full
+        The stage of the solve (the base mesh).
+    loops
+        The candidate loops, from the problem's nominal start shape.
+    g_c
+        The cycle displacement parameter (zeros: the objectives take no target).
+
+    Returns
+    -------
+    list
+        The runs on ``full``, in the order of their optima on the half mesh, best first.
+    """
+    s0 = half.problem.nominal_start
+    found = half.run_all([(loop.label, half.guess_from_loop(loop, s0)) for loop in loops], half.transcription.parameters(g_c))
+    optima = distinct(sorted((a for a in found if a.converged), key=lambda a: a.objective), key=lambda a: a.objective)
+    solver = full.refine_solver if full.refine_differs else full.solver
+    p = full.transcription.parameters(g_c)
+    attempts = [full.run(solver, f"{a.label} (half mesh)", full.guess_from_gait(half.sketch(a)), p) for a in optima]
+    if not any(a.converged for a in attempts):
+        attempts += full.run_all([(loop.label, full.guess_from_loop(loop, s0)) for loop in loops], p)
+    return attempts
+
+
 def screen(coarse: "_Stage", g_c: np.ndarray, target: np.ndarray, strokes: bool = False) -> tuple[list[Screened], int]:
     """Solve every candidate loop on the coarse stage; the distinct minima, cheapest first.
 
@@ -176,14 +239,7 @@ def screen(coarse: "_Stage", g_c: np.ndarray, target: np.ndarray, strokes: bool 
     found = []
     for loop, a in zip(loops, coarse.run_all([(loop.label, coarse.guess_from_loop(loop, s0)) for loop in loops], p)):
         if a.converged:
-            shapes, poses, T, _ = tr.unpack(a.x)
-            d = coarse.discretisation
-            gait = Gait(
-                swimmer=pb.swimmer, target=np.asarray(target, float), cycles=pb.cycles, duration=T, objective=pb.objective,
-                status=Status.OPTIMAL, energy=a.objective * pb.cycles, effort=float("nan"), intervals=d.intervals, degree=d.degree,
-                scheme=d.scheme, node_shapes=shapes, node_poses=poses, mesh=tr.mesh,
-            )
-            found.append(Screened(loop.label, a.objective * pb.cycles, gait))
+            found.append(Screened(loop.label, a.objective * pb.cycles, coarse.sketch(a, target)))
     found.sort(key=lambda f: f.objective)
     return distinct(found, key=lambda f: f.objective), len(loops)
 

@@ -116,7 +116,7 @@ class SolverOptions:
         duration): the same operations (common subexpressions shared, so equal to rounding),
         each IPOPT iteration about twice as fast, for seconds of compiling once per model
         (cached on disk, :mod:`gaitopt._compiled`). ``None`` (the default) compiles where that
-        pays for itself, the searches that solve every candidate loop on the full mesh
+        pays for itself, the searches that solve every candidate loop
         (``objective="efficiency"``, the displacement within ``max_energy``), when a C compiler
         is found and the duration is fixed; the planner's ``options.compile`` says what it chose.
     progress

@@ -433,6 +433,20 @@ class _Stage:
         T = float(np.clip(gait.duration, *pb.duration)) if pb.free_duration else pb.nominal_duration
         return tr.pack(shapes.reshape(*tau.shape, n), None if solve_poses else poses.reshape(*tau.shape, 3), T, gait.start_shape)
 
+    def sketch(self, a: _Attempt, target: np.ndarray | None = None) -> Gait:
+        """Run ``a`` as an unverified gait on this mesh: a start for another mesh, its ``energy``
+        the run's objective over all cycles; ``target`` (default: the pose it reaches) as given."""
+        pb, tr, d = self.problem, self.transcription, self.discretisation
+        shapes, poses, T, _ = tr.unpack(a.x)
+        if target is None:
+            target = np.asarray(se2.power(np.asarray(tr.final_pose(a.x)).ravel(), pb.cycles), dtype=float)
+        return Gait(
+            swimmer=pb.swimmer, target=np.asarray(target, float), cycles=pb.cycles, duration=T, objective=pb.objective,
+            status=Status.OPTIMAL, energy=a.objective * pb.cycles, effort=float("nan"), intervals=d.intervals, degree=d.degree,
+            scheme=d.scheme, node_shapes=shapes, node_poses=poses, mesh=tr.mesh, periodic=pb.periodic,
+            end_shape=_end_shape(pb, shapes[0, 0]), direction=pb.direction,
+        )
+
     def candidate(self, a: _Attempt, g_star: np.ndarray | None) -> _Candidate:
         """Run ``a`` unpacked and verified; its status says whether it converged and passed.
 
@@ -578,8 +592,10 @@ class Planner:
           screen of the target's symmetric counterparts too, mapped back; the gait's
           ``optimality`` says whether they agreed), ``"none"`` (the former default) or, for the
           efficiency with a ``direction``, ``"growth"``. The efficiency objective's search (any
-          but ``"none"``) solves every distinct candidate loop that moves along the direction on
-          the full mesh instead (``"growth"`` then solves its best optimum ``d*`` again with
+          but ``"none"``) solves every distinct candidate loop that moves along the direction
+          instead, on half the mesh, and each distinct optimum found there again on the full
+          mesh (:func:`gaitopt._search.every_loop`; a mesh below 24 intervals is not halved)
+          (``"growth"`` then solves its best optimum ``d*`` again with
           ``d >= 1.5 d*`` and frees it: the optima of larger loops, :data:`GROWTH`), and the
           displacement's within ``max_energy`` every candidate loop (backward ones included: two
           of Purcell's found its optimum); under a rate bound alone the displacement's starts are
@@ -666,6 +682,7 @@ class Planner:
         self._stage = self._base  # the mesh that solves the next target
         self._refined: dict[bytes, _Stage] = {}
         self._coarse: _Stage | None = None  # the global search's coarse mesh, built on first use
+        self._half: _Stage | None = None  # half the mesh, for the search of every loop (_search.every_loop), built on first use
         self._growth: _Stage | None = None  # the efficiency's growth step's NLP (with the displacement row), built on first use
         self.build_time = time.perf_counter() - t0
 
@@ -863,10 +880,13 @@ class Planner:
                 # gait: the two formulations agree) from 2 of its 8 loops, 0.1188 from the 4 best-ranked
                 # (session 11, when that answer was one stroke; since the energy floor's smoothing it is four).
                 # For the displacement under a rate bound all loops gained nothing on four models,
-                # at up to 6x the time.
+                # at up to 6x the time. Since session 16 the loops run on half the mesh (_search.every_loop).
                 loops = guesses.objective_loops(pb, s0, _search.ALL_LOOPS)
                 screen = ([], len(loops))
-            attempts += stage.run_all([(loop.label, stage.guess_from_loop(loop, s0)) for loop in loops], p)
+            if screen is not None and self._half_stage() is not None:  # every loop on half the mesh first (see _search)
+                attempts += _search.every_loop(self._half_stage(), stage, loops, g_c)
+            else:
+                attempts += stage.run_all([(loop.label, stage.guess_from_loop(loop, s0)) for loop in loops], p)
             if screen is not None and self.options.search is Search.GROWTH and stage is self._base:
                 attempts += self._grown(stage, attempts, p)
         if not attempts:  # issue 16: no loop from the brackets (e.g. the scallop, controllability unchecked)
@@ -898,6 +918,16 @@ class Planner:
         # not the answer, whose refinement would cost more for nothing (measured: Purcell's free start, 31 s against 3 s)
         gained = freed.converged and freed.objective < best.objective - _search.DISTINCT_RTOL * abs(best.objective)
         return [replace(freed, iterations=grown.iterations + freed.iterations, solve_time=grown.solve_time + freed.solve_time, eligible=gained)]
+
+    def _half_stage(self) -> _Stage | None:
+        """The half mesh of the search of every loop (:func:`gaitopt._search.every_loop`), built once; None for a small mesh."""
+        if self._half is None:
+            half = _search.half_discretisation(self.discretisation)
+            if half is None:
+                return None
+            self._half = _Stage(self.problem, half, self.options)
+            self.build_time += self._half.build_time
+        return self._half
 
     def _coarse_stage(self) -> _Stage:
         """The coarse mesh of the global search (:mod:`gaitopt._search`), built once."""

@@ -157,7 +157,8 @@ def test_most_efficient_gait_with_pinned_transverse_verifies_on_the_default_mesh
 @pytest.mark.slow
 def test_the_growth_search_reaches_past_every_candidate_loops_optimum():
     """The 4-link swimmer's most efficient forward gait from its reference shape: every candidate
-    loop's optimum (the best, 0.0744, is the default search's answer) is beaten by more than 5% once
+    loop's optimum (solved on half the mesh, the distinct ones then on the full mesh; the best,
+    0.0744, is the default search's answer) is beaten by more than 5% once
     search="growth" solves the best of them again with d >= 1.5 d* and frees it (0.0791, a larger
     loop, verified; stretching's free start: 0.1228 -> 0.1330, benchmarks/results/problem_forms.md).
     The verified efficiency is the gait's own d / sqrt(E T)."""
@@ -167,9 +168,58 @@ def test_the_growth_search_reaches_past_every_candidate_loops_optimum():
     assert min(first_mesh, key=lambda r: r.objective).label.startswith("grown")
     loops = [r for r in first_mesh if not r.label.startswith("grown")]
     best_loop = max(-r.objective for r in loops)
-    assert len(loops) >= 6 and grown.efficiency(FORWARD) > 1.05 * best_loop
+    assert grown.optimality.candidates >= 6 and len(loops) >= 2 and all(r.label.endswith("(half mesh)") for r in loops)
+    assert grown.efficiency(FORWARD) > 1.05 * best_loop
     d, v = grown.cycle_displacement[0], grown.verification
     assert grown.efficiency(FORWARD) == pytest.approx(d / np.sqrt(v.energy * grown.duration), rel=1e-3)
+
+
+def test_every_loop_is_solved_on_half_the_mesh_and_each_distinct_optimum_on_the_full_mesh():
+    """The efficiency's search: the loops on N/2 = 20 intervals; each distinct optimum there (0.1%)
+    re-solved on N = 40 from its gait, into the same optimum (within the half mesh's
+    discretisation error, here < 3%); the answer the best of them. A mesh below 24 intervals
+    is not halved."""
+    from gaitopt import _guesses as guesses, _search
+
+    planner = Planner(models.sliding(), objective="efficiency", direction=FORWARD, transverse="zero")
+    pb, full = planner.problem, planner._base
+    half = planner._half_stage()
+    assert half.discretisation.intervals == 20 and half.problem is pb
+    loops = guesses.objective_loops(pb, pb.nominal_start, _search.ALL_LOOPS)
+    on_half = [a for a in half.run_all([(lp.label, half.guess_from_loop(lp, pb.nominal_start)) for lp in loops], half.transcription.parameters(np.zeros(3))) if a.converged]
+    optima = _search.distinct(sorted(on_half, key=lambda a: a.objective), key=lambda a: a.objective)
+    runs = _search.every_loop(half, full, loops, np.zeros(3))
+    assert len(loops) >= 4 and 1 <= len(optima) < len(loops) and len(runs) == len(optima)
+    for coarse, fine in zip(optima, runs):
+        assert fine.converged and fine.label == f"{coarse.label} (half mesh)"
+        assert fine.objective == pytest.approx(coarse.objective, rel=0.03)
+    gait = planner.solve()
+    assert gait.status is Status.OPTIMAL and gait.optimality.candidates == len(loops)
+    assert gait.optimality.energies[0] == pytest.approx(-min(r.objective for r in runs), rel=5e-3)  # the best, refined (N = 40 -> 65)
+    small = Planner(models.sliding(), objective="efficiency", direction=FORWARD, transverse="zero", intervals=16)
+    assert small._half_stage() is None
+    assert not any(r.label.endswith("(half mesh)") for r in small.solve(throw=False).solver.runs)
+
+
+@pytest.mark.slow
+def test_every_loop_runs_on_the_full_mesh_when_no_half_mesh_optimum_converges_there(monkeypatch):
+    """The fallback of the search of every loop: its re-solves all fail (forced), so every loop runs on the full mesh."""
+    from dataclasses import replace
+
+    from gaitopt import planner as planner_module
+
+    run = planner_module._Stage.run
+
+    def failing_re_solves(self, solver, label, *args, **kwargs):
+        attempt = run(self, solver, label, *args, **kwargs)
+        return replace(attempt, status="Maximum_Iterations_Exceeded") if label.endswith("(half mesh)") else attempt
+
+    monkeypatch.setattr(planner_module._Stage, "run", failing_re_solves)
+    gait = plan(models.purcell(), None, objective="efficiency", direction=FORWARD, transverse="zero")
+    labels = [r.label for r in gait.solver.runs]
+    re_solves = [lb for lb in labels if lb.endswith("(half mesh)")]
+    assert re_solves and len(labels) - len(re_solves) >= gait.optimality.candidates
+    assert gait.status is Status.OPTIMAL and not gait.solver.runs[gait.solver.chosen].label.endswith("(half mesh)")
 
 
 def test_the_growth_search_is_for_the_efficiency_along_a_direction():
@@ -574,5 +624,8 @@ def test_the_straight_stroke_is_one_start_of_an_open_stroke_not_after_a_warm_sta
     labels = [r.label for r in again.solver.runs]
     assert again.succeeded and labels[0] == "warm start" and not any(lb.startswith(STRAIGHT_LABEL) for lb in labels)
     budget = plan(models.purcell(), None, objective="displacement", direction=FORWARD, max_energy=1.0, periodic=False, end="free", starts=1)
-    # the budgeted displacement's every-loop search runs whatever starts, the straight stroke besides
-    assert budget.optimality.candidates == 8 and budget.optimality.straight == 1 and len(budget.solver.runs) >= 9
+    # the budgeted displacement's every-loop search runs whatever starts (on half the mesh, its
+    # distinct optima then on the full mesh), the straight stroke besides
+    assert budget.optimality.candidates == 8 and budget.optimality.straight == 1
+    labels = [r.label for r in budget.solver.runs]
+    assert labels[0].startswith(STRAIGHT_LABEL) and len(labels) >= 2 and all(lb.endswith("(half mesh)") for lb in labels[1:])
