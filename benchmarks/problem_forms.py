@@ -126,7 +126,7 @@ def figure_data() -> dict:
     for name in FIGURE_MODELS:
         sw = models.create(name)
         best = gaitopt.plan(sw, None, objective="efficiency", direction=FORWARD, transverse="zero", start="reference")
-        grown = gaitopt.plan(sw, None, objective="efficiency", direction=FORWARD, transverse="zero", start="reference", search="growth")
+        grown = gaitopt.plan(sw, None, objective="efficiency", direction=FORWARD, transverse="zero", start="reference", search="growth", throw=False)
         planner = gaitopt.Planner(sw)
         family = []
         for d in FRACTIONS * best.cycle_displacement[0]:
@@ -135,12 +135,22 @@ def figure_data() -> dict:
                 family.append({"distance": float(d), "efficiency": gait.efficiency(FORWARD), "metric_length": metric_length(gait)})
         data[name] = {
             "optimum": {"efficiency": best.efficiency(), "metric_length": metric_length(best)},
-            "growth": {"efficiency": grown.efficiency(), "metric_length": metric_length(grown), "distance": float(grown.cycle_displacement[0])},
+            "growth": {"status": grown.status.value, "efficiency": grown.efficiency(), "metric_length": metric_length(grown), "distance": float(grown.cycle_displacement[0]),
+                       "runs": [{"intervals": r.intervals, "status": r.ipopt_status, "iterations": r.iterations, "objective": r.objective, "label": r.label} for r in grown.solver.runs]},
             "energy_optimal": family,
         }
         top = max((f["efficiency"] for f in family), default=float("nan"))
-        print(f"  {name}: optimum {best.efficiency():.4g}, with search='growth' {grown.efficiency():.4g}; energy-optimal family up to {top:.4g}", flush=True)
+        print(f"  {name}: optimum {best.efficiency():.4g}, with search='growth' {grown.efficiency():.4g} ({grown.status.value}); energy-optimal family up to {top:.4g}", flush=True)
     return data
+
+
+def _best_run(runs: list[dict]) -> str:
+    """The best converged run of a failed plan, as text (its efficiency is minus the objective)."""
+    ok = [r for r in runs if r["status"] in ("Solve_Succeeded", "Solved_To_Acceptable_Level")]
+    if not ok:
+        return "none converged"
+    r = min(ok, key=lambda r: r["objective"])
+    return f"{-r['objective']:.4g} on N = {r['intervals']}, failed verification; {len(runs)} runs"
 
 
 def timed_problem(stem: str, threads: int = 1) -> tuple[float, gaitopt.Gait]:
@@ -204,8 +214,10 @@ def write(rows: list[dict], fig: dict, speed: dict) -> None:
         fam = d["energy_optimal"]
         top = max(fam, key=lambda f: f["efficiency"]) if fam else None
         lines.append(
-            f"- {name}: efficiency optimum {d['optimum']['efficiency']:.4g}, with `search=\"growth\"` {d['growth']['efficiency']:.4g}"
-            f" (d = {d['growth']['distance']:.3g}); the best of {len(fam)} energy-optimal gaits"
+            f"- {name}: efficiency optimum {d['optimum']['efficiency']:.4g}, with `search=\"growth\"` "
+            + (f"{d['growth']['efficiency']:.4g} (d = {d['growth']['distance']:.3g})" if d["growth"]["status"] == "optimal" else
+               f"{d['growth']['status']} (its best converged run: " + _best_run(d["growth"]["runs"]) + ")")
+            + f"; the best of {len(fam)} energy-optimal gaits"
             + (f" {top['efficiency']:.4g} (to x = {top['distance']:.3g})." if top else ": none verified.")
         )
     ref = speed["reference"]
@@ -230,7 +242,8 @@ def write(rows: list[dict], fig: dict, speed: dict) -> None:
         fam = d["energy_optimal"]
         ax.plot([f["metric_length"] for f in fam], [f["efficiency"] for f in fam], "o-", label="energy-optimal gaits to x = d (T = 1)")
         ax.plot(d["optimum"]["metric_length"], d["optimum"]["efficiency"], "*", ms=16, label="efficiency optimum")
-        ax.plot(d["growth"]["metric_length"], d["growth"]["efficiency"], "P", ms=12, label='efficiency optimum, search="growth"')
+        if d["growth"]["status"] == "optimal":  # a failed plan has no optimum to mark (the table says so)
+            ax.plot(d["growth"]["metric_length"], d["growth"]["efficiency"], "P", ms=12, label='efficiency optimum, search="growth"')
         ax.set_xlabel("metric length of the loop, int sqrt(u^T M u) dt")
         ax.set_ylabel("efficiency d / sqrt(E T)")
         ax.set_title(name)

@@ -179,11 +179,13 @@ def every_loop(half: "_Stage", full: "_Stage", loops: list[guesses.Loop], g_c: n
     closer than :data:`DISTINCT_RTOL` are one) on ``full``, from that gait, by the monotone
     barrier of a refined mesh; when none of those converges, every loop on ``full``.
 
-    An IPOPT iteration on half the mesh costs about half as much, and the loops' runs there
+    An IPOPT iteration on half the mesh costs about 60% as much, and the loops' runs there
     took fewer iterations: measured (session 16) on the most efficient forward gaits,
-    telescopic's free start 766 iterations against 1141, and 11 loops but 3 distinct optima;
-    the six models' answers were as good or better (stretching's free start 0.1240 against
-    0.1228, growing's 0.8321 against 0.8310), at 0.64-0.77x the time of the four slowest.
+    telescopic's free start 766 iterations against 1141, and 11 loops but 3 distinct optima.
+    ``benchmarks/problem_forms.py`` (session 16): stretching's and telescopic's fixed starts
+    9.75 s and 9.84 s against 12.6 s and 13.1 s in session 15's run, on a machine whose main
+    problem took 43% longer; the answers as good or better but telescopic's free start (0.0764,
+    -0.03%): stretching's free start 0.1240 against 0.1228, growing's 0.8321 against 0.8310.
 
     Parameters
     ----------

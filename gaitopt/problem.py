@@ -27,10 +27,10 @@ Problem forms (the objective and what the gait must reach):
   has no maximiser: a gait that leaves the start, repeats an efficient stroke and comes
   back shares the transit (and any turn towards the direction) among more strokes, so its
   efficiency can grow with their number, towards that of the stroke alone. The answer is
-  then whichever number of strokes the starting loops reach, and can change with T:
-  Purcell's from its reference shape is 0.0571 (four strokes) at T = 1 and 0.0486 (one)
-  at T = 0.5 and 2. Either answer can
-  be a local optimum (stretching's free-start 0.1228, against 0.1510 from a warm start;
+  then whichever number of strokes the starting loops reach, and can change with T or with
+  rounding: Purcell's from its reference shape at T = 1 was 0.0571 (four strokes) and is
+  0.0486 (one, as at T = 0.5 and 2) since a change of the derivatives' rounding (session 16).
+  Either answer can be a local optimum (stretching's free-start 0.1240, against 0.1510 from a warm start;
   ``benchmarks/README.md``). To check one, compare it with ``objective="displacement"``
   under ``max_energy`` budgets of a few times its energy (``benchmarks/efficiency_strokes.py``).
 

@@ -302,7 +302,8 @@ def test_efficiency_does_not_depend_on_the_duration_and_the_free_start_is_no_wor
     search reaches the same one at T = 1 and 2 (measured: equal to 1e-12); and it is at least
     as efficient as the fixed-start one, whose problem it relaxes. (From the fixed start the
     efficiency has no maximiser in general, repeated strokes sharing the transit from the start:
-    its answer is 0.0571, four strokes, at T = 1 and 0.0486, one stroke, at T = 0.5 and 2.)"""
+    its answer at T = 1 was 0.0571, four strokes, and is 0.0486, one stroke, since a change of the
+    derivatives' rounding in session 16.)"""
     free = {T: plan(models.purcell(), None, objective="efficiency", direction=FORWARD, transverse="zero", start="free", duration=T) for T in (1.0, 2.0)}
     assert free[2.0].efficiency() == pytest.approx(free[1.0].efficiency(), rel=1e-6)
     assert free[2.0].energy_per_cycle == pytest.approx(free[1.0].energy_per_cycle / 2, rel=1e-6)
