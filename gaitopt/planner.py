@@ -758,8 +758,13 @@ class Planner:
         while True:
             # a failed re-solve on a refined mesh leaves the rest to the search with repeated strokes, when it will run
             second_search_follows = refinements > 0 and not strokes and screened is not None and self.problem.needs_target and _has_loops(self.problem)
+            # nor is a maximised objective's best run replaced by a fresh loop's optimum, another
+            # and generally worse one (measured, session 16: stretching's fixed-start growth optimum
+            # 0.1547 failed on N = 460 at the iteration limit, and a fresh loop there verified 0.0905)
+            maximised_refinement = refinements > 0 and not self.problem.needs_target
             attempts, screen = self._attempts(
-                stage, g_c, g_star, count, initial_guess, refining=refinements > 0, strokes=strokes, fall_back=not second_search_follows
+                stage, g_c, g_star, count, initial_guess, refining=refinements > 0, strokes=strokes,
+                fall_back=not (second_search_follows or maximised_refinement),
             )
             screened = screen if screen is not None else screened
             runs += [stage.report(a) for a in attempts]
@@ -810,7 +815,8 @@ class Planner:
         ``strokes``: the second search of a solve whose first failed: the screen tries every
         loop run several times per cycle too (:func:`gaitopt._guesses.ranked_loops`), with no
         given gait or warm start first. ``fall_back``: whether runs that all fail may be
-        followed by loops on this mesh (not when the search with repeated strokes follows).
+        followed by loops on this mesh (not when the search with repeated strokes follows, nor
+        for a maximised objective's refinement).
         """
         pb, tr = self.problem, stage.transcription
         p = tr.parameters(g_c)

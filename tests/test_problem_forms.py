@@ -222,6 +222,28 @@ def test_every_loop_runs_on_the_full_mesh_when_no_half_mesh_optimum_converges_th
     assert gait.status is Status.OPTIMAL and not gait.solver.runs[gait.solver.chosen].label.endswith("(half mesh)")
 
 
+@pytest.mark.slow
+def test_a_failed_refinement_of_a_maximised_objective_is_not_replaced_by_a_fresh_loop(monkeypatch):
+    """The efficiency's best run fails verification (a tolerance no gait meets) and its re-solves on
+    the refined mesh fail (forced): the plan is not converged, with no fresh loop on the refined
+    mesh, whose optimum would be another one (measured: a worse one, 0.0905 for 0.1547)."""
+    from dataclasses import replace
+
+    from gaitopt import planner as planner_module
+
+    run = planner_module._Stage.run
+
+    def failing_refinements(self, solver, label, *args, **kwargs):
+        attempt = run(self, solver, label, *args, **kwargs)
+        return replace(attempt, status="Maximum_Iterations_Exceeded") if label.startswith("refined mesh") else attempt
+
+    monkeypatch.setattr(planner_module._Stage, "run", failing_refinements)
+    gait = plan(models.purcell(), None, objective="efficiency", direction=FORWARD, transverse="zero", verify_tolerance=1e-15, refine=1, throw=False)
+    refined = [r for r in gait.solver.runs if r.intervals != 40]
+    assert gait.status is Status.NOT_CONVERGED and refined
+    assert all(r.label.startswith("refined mesh") for r in refined)
+
+
 def test_the_growth_search_is_for_the_efficiency_along_a_direction():
     """It grows the displacement d = w . g_c: refused, before anything is built, where there is no such d to grow."""
     sw = models.purcell()
