@@ -422,11 +422,12 @@ class Transcription:
         local = self._local(ca.Function("interval_cost_jacobian", [S, G, Xi, h, weights], [ca.vertcat(*grad.nonzeros())], {"cse": self.compiled}))
         to_global = self._local_to_global()
         cols = np.concatenate([to_global(entries, k) for k in range(N)])  # every variable belongs to one interval
+        sparsity, order = _ccs(np.zeros(cols.size, dtype=int), cols, 1, L.n_x)
+        mapped, blocks_in = local.map(N, *_PARALLEL), self._mx_blocks(w)
         T = p[L.n_p - 1]
         rows = []
         for r, c in enumerate(self._energy_row_weights()):
-            blocks = local.map(N, *_PARALLEL)(*self._mx_blocks(w), self._H, ca.repmat(ca.DM(c) / T, 1, N))
-            sparsity, order = _ccs(np.zeros(cols.size, dtype=int), cols, 1, L.n_x)
+            blocks = mapped(*blocks_in, self._H, ca.repmat(ca.DM(c) / T, 1, N))
             row = ca.MX(sparsity, ca.vec(blocks)[order])
             if r == 0 and L.energy_index is not None:  # ... - e
                 row = row - ca.MX(ca.DM.triplet([0], [L.energy_index], [1.0], 1, L.n_x))

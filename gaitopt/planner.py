@@ -889,8 +889,9 @@ class Planner:
                 # at up to 6x the time. Since session 16 the loops run on half the mesh (_search.every_loop).
                 loops = guesses.objective_loops(pb, s0, _search.ALL_LOOPS)
                 screen = ([], len(loops))
-            if screen is not None and self._half_stage() is not None:  # every loop on half the mesh first (see _search)
-                attempts += _search.every_loop(self._half_stage(), stage, loops, g_c)
+            half = self._half_stage() if screen is not None else None
+            if half is not None:  # every loop on half the mesh first (see _search)
+                attempts += _search.every_loop(half, stage, loops, g_c)
             else:
                 attempts += stage.run_all([(loop.label, stage.guess_from_loop(loop, s0)) for loop in loops], p)
             if screen is not None and self.options.search is Search.GROWTH and stage is self._base:
