@@ -142,8 +142,8 @@ class SolverOptions:
         best ``starts`` distinct minima; ``"symmetric"`` adds the target's symmetric
         counterparts, solved and mapped back; ``"none"`` solves the ``starts`` best-ranked loops only.
         The target-free objectives have no counterparts: for ``objective="efficiency"`` both
-        searches solve every distinct candidate loop that moves along the direction on the full
-        mesh (its optimum is a loop
+        searches solve every distinct candidate loop that moves along the direction on half the
+        mesh, and each distinct optimum found there again on the full mesh (its optimum is a loop
         of any size, which neither the ranking nor the coarse mesh foresees), so does the
         displacement within ``max_energy`` (every candidate loop), and the displacement under a
         rate bound alone solves its ``starts`` best-ranked loops. ``"growth"`` (the efficiency

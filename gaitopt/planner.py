@@ -657,11 +657,7 @@ class Planner:
             raise InputError("discretisation must be a Discretisation and solver a SolverOptions")
         if solver.compile and problem.free_duration:
             raise InputError("compile=True needs a fixed duration; a free duration (objective 'time' or a range) uses CasADi's own derivatives")
-        if solver.search is Search.GROWTH and not (problem.objective == "efficiency" and problem.direction is not None):
-            raise InputError(
-                f"search='growth' grows the best optimum of objective='efficiency' along its direction; got objective={problem.objective!r}"
-                + (", direction=None" if problem.objective == "efficiency" else "") + " (search='screen' is the default)"
-            )
+        check_search(problem, solver.search)
         if solver.compile is None:
             solver = replace(solver, compile=_compiles_by_default(problem))
         if solver.check_controllability and _closed_path(problem):
@@ -1049,6 +1045,28 @@ class Planner:
         scale = self.problem.swimmer.pose_scale
         a, b = se2.log(g_c) * scale, se2.log(stage.last_g_c) * scale
         return bool(np.linalg.norm(a - b) <= 0.5 * max(np.linalg.norm(a), np.linalg.norm(b)))
+
+
+def check_search(problem: PlanningProblem, search: Search) -> None:
+    """Refuse a global search that does not apply to ``problem``.
+
+    Parameters
+    ----------
+    problem
+        The planning problem.
+    search
+        The search of its :class:`~gaitopt.options.SolverOptions`.
+
+    Raises
+    ------
+    InputError
+        ``search="growth"`` for anything but the efficiency along a direction.
+    """
+    if search is Search.GROWTH and not (problem.objective == "efficiency" and problem.direction is not None):
+        raise InputError(
+            f"search='growth' grows the best optimum of objective='efficiency' along its direction; got objective={problem.objective!r}"
+            + (", direction=None" if problem.objective == "efficiency" else "") + " (search='screen' is the default)"
+        )
 
 
 def plan(swimmer: Swimmer, target: Sequence[float] | None, *, initial_guess: Gait | None = None, throw: bool = True, **options: Any) -> Gait:

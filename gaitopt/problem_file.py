@@ -77,7 +77,7 @@ from .limits import MAX_FILE_BYTES, MAX_LINKS, check_limit, check_model_scales, 
 from .options import DEFAULT_SHAPE_TOLERANCE, DEFAULT_TOLERANCE, Discretisation, SolverOptions
 from ._arithmetic import CONSTANTS, parse_number
 from ._simulate import DEFAULT_ATOL, DEFAULT_RTOL
-from .planner import Planner
+from .planner import Planner, check_search
 from .problem import TARGET_FREE_OBJECTIVES, check_objective, cycle_displacement, make_problem
 
 EXPECT = ("success", "uncontrollable")
@@ -152,6 +152,7 @@ DISCRETISATION = (
     Key("scheme", "string", "`legendre` or `radau`", None, 'scheme = "radau"'),
     Key("starts", "integer", "the most starts solved on the full mesh: with the default global search, the coarse screen's minima within 10% of its best (so often fewer); the summary's IPOPT iterations exclude the screen's", None, "starts = 2"),
     Key("refine", "integer", "mesh refinements of a gait that fails verification", None, "refine = 0"),
+    Key("search", "string", "the global search: `screen`, `symmetric` (adds the target's symmetric counterparts), `none` (the best-ranked loops only), or `growth` (`objective = \"efficiency\"` with a `direction`: the best optimum grown to 1.5 times its displacement and freed); see gaitopt.SolverOptions", '"screen"', 'search = "growth"'),
     Key("compile", "boolean", "evaluate the NLP as compiled C (needs a C compiler); absent: compiled for the searches of every candidate loop (`objective = \"efficiency\"`, the displacement within `max_energy`) where a C compiler is found", "absent", "compile = true"),
 )
 TOP_KEYS = tuple(k.name for k in TOP)
@@ -505,13 +506,15 @@ def parse_problem(data: Mapping[str, Any], p: str) -> ProblemFile:
             _check_limits(p, {key: opts[key]}, "discretisation")
     if "scheme" in disc:
         opts["scheme"] = disc["scheme"]
+    if "search" in disc:
+        opts["search"] = disc["search"]
     if "compile" in disc:
         if not isinstance(disc["compile"], bool):
             raise file_error(p, f"discretisation.compile must be true or false, got {disc['compile']!r}")
         opts["compile"] = disc["compile"]
     try:  # checked here, so that the message names the file
         Discretisation(**{k: opts[k] for k in ("intervals", "degree", "scheme") if k in opts})
-        SolverOptions(**{k: opts[k] for k in ("starts", "refine") if k in opts})
+        searched = SolverOptions(**{k: opts[k] for k in ("starts", "refine", "search") if k in opts}).search
     except InputError as exc:
         raise file_error(p, f"[discretisation]: {exc}") from None
 
@@ -529,6 +532,10 @@ def parse_problem(data: Mapping[str, Any], p: str) -> ProblemFile:
         problem = make_problem(sw, **{k: v for k, v in opts.items() if k in GAIT_KEYS})
     except InputError as exc:
         raise file_error(p, f"[gait]: {exc}") from None
+    try:
+        check_search(problem, searched)
+    except InputError as exc:
+        raise file_error(p, f"[discretisation]: {exc}") from None
     if target is not None:
         try:  # a turn by a multiple of 2 pi while translating has no cycle displacement
             cycle_displacement(np.asarray(target, float), problem.cycles)

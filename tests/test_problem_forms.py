@@ -437,6 +437,9 @@ PURCELL = 'model = "purcell"\n'
         (PURCELL + '[prescribed]\nduration = 1.0\nmean = [0, 0]\ncos = [[0.3, 0.0], [0.1]]\nsin = [[0, 0.3], [0, 0]]\n', "cos must be"),
         (PURCELL + '[gait]\nobjective = "efficency"\n', "\\[gait\\]: unknown objective 'efficency'; accepted: energy, effort"),
         (PURCELL + '[gait]\nobjectve = "efficiency"\n', "unknown key 'objectve' in \\[gait\\]"),
+        (PURCELL + '[target]\nx = 0.1\n[discretisation]\nsearch = "growth"\n', "\\[discretisation\\]: search='growth' grows the best optimum of objective='efficiency'"),
+        (PURCELL + '[gait]\nobjective = "efficiency"\n[discretisation]\nsearch = "grow"\n', "\\[discretisation\\]: unknown search 'grow'; accepted: screen, symmetric, none, growth"),
+        (PURCELL + '[gait]\nobjective = "efficiency"\n[discretisation]\nsearch = 1\n', "unknown search 1"),
         (PURCELL + '[prescribed]\nduration = 1.0\nrtol = 2.0\nsamples = [[0, 0], [0.1, 0], [0, 0]]\n', "\\[prescribed\\]: rtol must be in \\(0, 1\\)"),
         (PURCELL + '[prescribed]\nduration = 1.0\ncycles = 0\nsamples = [[0, 0], [0.1, 0], [0, 0]]\n', "\\[prescribed\\]: cycles must be an integer >= 1"),
         (PURCELL + '[prescribed]\nduration = 1.0\ncycles = 2\nperiodic = false\nsamples = [[0, 0], [0.1, 0], [0.2, 0]]\n', "\\[prescribed\\]: a free stroke \\(periodic=False\\) is one horizon: cycles must be 1"),
@@ -512,6 +515,17 @@ def test_displacement_problem_file_through_the_cli(tmp_path, capsys):
     )
     assert main(["plan", str(path), "--quiet"]) == 0
     assert "per cycle     displacement" in capsys.readouterr().out
+
+
+def test_problem_files_choose_the_global_search(tmp_path):
+    """``search`` in [discretisation] reaches the planner as the API's keyword does."""
+    from gaitopt.problem_file import load_problem
+
+    path = tmp_path / "grow.toml"
+    path.write_text(PURCELL + '[gait]\nobjective = "efficiency"\ndirection = { x = 1 }\ntransverse = "zero"\n[discretisation]\nsearch = "growth"\n')
+    options = dict(load_problem(path).planner_options)
+    assert options["search"] == "growth"
+    assert Planner(models.purcell(), **{k: v for k, v in options.items()}).options.search.value == "growth"
 
 
 def test_gait_files_check_the_problem_form_keys():
