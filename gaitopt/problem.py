@@ -23,16 +23,29 @@ Problem forms (the objective and what the gait must reach):
   (under the rate bounds that then keep it finite).
   Its default start is free (:func:`default_start`), GeometricSystemPlotter's problem, the
   loop anywhere in shape space: Purcell's forward answer (transverse pinned) is 0.0642 at
-  every T. With the start shape fixed (e.g. ``start="reference"``) the efficiency generally
-  has no maximiser: a gait that leaves the start, repeats an efficient stroke and comes
-  back shares the transit (and any turn towards the direction) among more strokes, so its
-  efficiency can grow with their number, towards that of the stroke alone. The answer is
-  then whichever number of strokes the starting loops reach, and can change with T or with
-  rounding: Purcell's from its reference shape at T = 1 was 0.0571 (four strokes) and is
-  0.0486 (one, as at T = 0.5 and 2) since a change of the derivatives' rounding (session 16).
-  Either answer can be a local optimum (stretching's free-start 0.1240, against 0.1510 from a warm start;
-  ``benchmarks/README.md``). To check one, compare it with ``objective="displacement"``
-  under ``max_energy`` budgets of a few times its energy (``benchmarks/efficiency_strokes.py``).
+  every T. Two things leave the efficiency without a maximiser, and the answer is then a
+  local optimum of a few strokes, which can change with T, the mesh or rounding:
+
+  - a fixed start (e.g. ``start="reference"``): a gait that leaves the start, repeats an
+    efficient stroke and comes back shares the transit among more strokes, so its
+    efficiency grows with their number, towards that of the stroke alone (Purcell's from
+    its reference shape at T = 1: 0.0571 with four strokes until session 16, 0.0486 with one since);
+  - a direction that the swimmer's best loop does not move along: a loop C that turns by
+    the angle mapping that loop's motion ``v`` onto the direction, the loop m times, then C
+    backwards move by ``C v^m C^-1``, a pure translation ``m |v|`` along the direction (C's
+    own translation cancels), at efficiency ``m |v| / (2 L_C + m L)`` (``L = sqrt(E T)``
+    of each piece at constant power), which tends to the loop's own. The stretching
+    swimmer's best loop moves sideways (0.1696), so its forward answer (0.1240, which turns
+    by up to 1.27 rad within the cycle) lies below that supremum; ``search="growth"`` and
+    finer meshes reach farther (0.1331; from the reference shape 0.1559, 14 strokes on 460 intervals at IPOPT's iteration limit).
+
+  The bound to compare with: a gait with the transverse motion pinned is a feasible gait of
+  ``direction=None`` with ``transverse="zero"`` (``|(x, y)| >= w . (x, y)`` for ``|w| = 1``,
+  no rotation), the best loop in any direction, so that problem's optimum (free start)
+  bounds every directed answer from any start (``tests/test_problem_forms.py``;
+  ``benchmarks/problem_forms.py`` tabulates both). To probe a fixed start's strokes, compare its
+  answer with ``objective="displacement"`` under ``max_energy`` budgets of a few times its
+  energy (``benchmarks/efficiency_strokes.py``).
 
 ``periodic=False`` makes a free stroke: one horizon of length ``T`` whose end shape is
 ``end`` (a shape, ``"free"`` or ``"start"``) instead of the start shape.

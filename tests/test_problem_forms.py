@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from test_transcription import assert_derivatives_match
 
-from gaitopt import Fourier, Gait, Planner, Status, errors, models, plan, simulate_gait
+from gaitopt import Fourier, Gait, Planner, Status, errors, models, plan, se2, simulate_gait
 from gaitopt.problem import EndCondition, make_problem
 from gaitopt._transcription import Transcription
 
@@ -152,6 +152,57 @@ def test_most_efficient_gait_with_pinned_transverse_verifies_on_the_default_mesh
     gait = planner.solve((0.5 * d, 0.0, 0.0))  # farther ones: test_efficiency_optimum_beats_every_energy_optimal_gait, benchmarks
     assert gait.efficiency(FORWARD) <= best.efficiency() * (1 + 1e-6)
     assert best.optimality.quantity == "efficiency" and best.optimality.energies[0] == pytest.approx(-best.solver.runs[best.solver.chosen].objective)
+
+
+@pytest.mark.slow
+def test_the_efficiency_along_a_direction_is_bounded_by_the_best_loop_in_any_direction_and_reaches_towards_it():
+    """Stretching: its most efficient loop that does not turn (``direction=None``, ``transverse="zero"``,
+    free start) moves sideways, by ``v`` at efficiency ``eta*``. Every gait with the transverse motion
+    pinned is a feasible gait of that problem, so ``eta*`` bounds the forward answer and every
+    energy-optimal forward gait. Conversely, a loop C that turns by the angle ``phi`` mapping ``v`` onto
+    +x, then the loop m times, then C backwards, moves by ``C v^m C^-1 = (m |v|, 0, 0)`` (conjugation:
+    C's own translation cancels), at efficiency ``m |v| / (2 L_C + m L)`` at constant power (``L =
+    sqrt(E T)`` of each piece), which tends to ``eta*`` and passes the forward answer: the forward
+    efficiency has no maximiser, its supremum is ``eta*``, and the planner's forward answer is a local
+    optimum of few strokes. The composite is simulated independently (a prescribed gait)."""
+    sw = models.create("stretching")
+    best = plan(sw, None, objective="efficiency", direction=None, transverse="zero")
+    v, eta = best.cycle_displacement, best.efficiency()
+    assert best.status is Status.OPTIMAL and abs(v[2]) < 1e-8 and abs(v[1]) > 10 * abs(v[0])  # sideways
+    forward = plan(sw, None, objective="efficiency", direction=FORWARD, transverse="zero")
+    assert forward.status is Status.OPTIMAL and forward.efficiency(FORWARD) < eta
+    energy_optimal = plan(sw, (0.5 * forward.cycle_displacement[0], 0.0, 0.0))
+    assert energy_optimal.efficiency(FORWARD) < eta
+
+    s_star = best.node_shapes[0, 0]
+    phi = -float(np.arctan2(v[1], v[0]))
+    turn = plan(sw, (0.0, 0.0, phi), start=tuple(s_star))
+    L_turn, L_loop = np.sqrt(turn.energy_per_cycle * turn.duration), np.sqrt(best.energy_per_cycle * best.duration)
+
+    def moved(m):  # the group law: C, then the loop m times, then C^-1
+        return se2.compose(se2.compose(turn.cycle_displacement, np.array([m * v[0], m * v[1], 0.0])), se2.inverse(turn.cycle_displacement))
+
+    def efficiency(m):
+        return moved(m)[0] / (2 * L_turn + m * L_loop)
+
+    m = 2
+    pieces = [(turn, False)] + [(best, False)] * m + [(turn, True)]
+    edges = np.concatenate([[0.0], np.cumsum([L_turn if g is turn else L_loop for g, _ in pieces])])
+    edges /= edges[-1]  # T = 1, each piece's time in proportion to its length: constant power
+
+    def shape(t):
+        k = min(int(np.searchsorted(edges, t, side="right")) - 1, len(pieces) - 1)
+        gait, backwards = pieces[k]
+        u = np.clip((t - edges[k]) / (edges[k + 1] - edges[k]), 0.0, 1.0)
+        return gait.sample((1.0 - u if backwards else u) * gait.duration)[0].reshape(-1)
+
+    # the turn's polynomials overshoot sigma's bound by ~1e-5 between nodes: simulated anyway
+    composite = simulate_gait(sw, shape, 1.0, intervals=400, shape_tolerance=1e-2, check_bounds=False)
+    np.testing.assert_allclose(moved(m), [m * np.hypot(v[0], v[1]), 0.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(composite.cycle_displacement, moved(m), atol=1e-4)
+    assert composite.efficiency(FORWARD) == pytest.approx(efficiency(m), rel=2e-3)
+    assert efficiency(16) > forward.efficiency(FORWARD) and efficiency(64) > efficiency(16)
+    assert efficiency(10**6) == pytest.approx(eta, rel=1e-4)
 
 
 @pytest.mark.slow
