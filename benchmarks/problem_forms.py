@@ -9,17 +9,21 @@
    speed ``d / T``, energy per cycle, the final mesh (every plan starts from the default 40
    intervals and refines where verification asks for it), and the loop's size: its metric length
    ``L = int sqrt(u^T M u) dt`` and its extent (the largest range of a shape variable, as a
-   fraction of that variable's bound span). Each plan is timed once serially and once with
-   ``threads=THREADS``, as ratios to the main problem timed the same way (the goal: <= 3).
+   fraction of that variable's bound span). Each plan is timed serially and with
+   ``threads=THREADS``, each the median of ``REPEATS`` runs, as ratios to the main problem timed the
+   same way (the goal: <= 3).
    The efficiency plans compile by default (``compile=None``); the run uses an empty cache of
    compiled libraries and times each efficiency plan's first run (which compiles, for a model's
-   first) apart from the timed run.
+   first) apart from the timed runs.
    A third efficiency row: the free start with ``search="growth"`` (the best loop's optimum
-   grown to ``d >= 1.5 d*`` and freed).
+   grown to ``d >= 1.5 d*`` and freed); a fourth: the most efficient loop in any direction
+   (``direction=None``, ``transverse="zero"``, free start), which bounds every forward answer
+   (each forward gait is one of its feasible gaits) and is the forward efficiency's supremum
+   for a swimmer that can turn (:mod:`gaitopt.problem`).
 2. Figure: efficiency against metric length for Purcell's, the sliding and the stretching swimmer:
    the energy-optimal forward gaits to a row of distances (each a feasible gait of the
    efficiency problem), with the efficiency optimum (fixed start) marked, by the default search
-   and by ``search="growth"``.
+   and by ``search="growth"``, and the bound of the best loop in any direction.
 3. Speed goal: each new problem file (``problems/purcell_most_efficient.toml``,
    ``stretching_fastest_turn.toml``, ``purcell_free_stroke.toml``) planned in this run, its
    time divided by that of the README's main problem (``problems/stretching_forward.toml``),
@@ -46,6 +50,7 @@ from gaitopt import models
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "benchmarks" / "results"
 FORWARD = (1.0, 0.0, 0.0)
+ANY_DIRECTION = "most efficient in any direction, free start"
 RATE = 2.0
 FIGURE_MODELS = ("purcell", "sliding", "stretching")
 FRACTIONS = np.linspace(0.15, 1.6, 7)  # distances of the energy-optimal family, in units of the efficiency optimum's
@@ -71,20 +76,37 @@ def extent(gait: gaitopt.Gait) -> float:
     return float(np.max((s.max(axis=0) - s.min(axis=0)) / (np.asarray(sw.upper) - np.asarray(sw.lower))))
 
 
+def displacement(gait: gaitopt.Gait) -> float:
+    """``d`` of one cycle: along the gait's direction, or ``|(x, y)|`` without one."""
+    g = gait.cycle_displacement
+    return float(np.hypot(g[0], g[1])) if gait.direction is None else float(np.dot(g, gait.direction) / np.linalg.norm(gait.direction))
+
+
 def row(name: str, form: str, gait: gaitopt.Gait, seconds: float) -> dict:
     return {
         "model": name,
         "form": form,
         "status": gait.status.value,
-        "displacement": float(gait.cycle_displacement[0]),
-        "efficiency": gait.efficiency(FORWARD),
-        "speed": float(gait.cycle_displacement[0] / gait.duration),
+        "displacement": displacement(gait),
+        "efficiency": gait.efficiency(),
+        "speed": displacement(gait) / gait.duration,
         "energy": gait.energy_per_cycle,
         "metric_length": metric_length(gait),
         "extent": extent(gait),
         "intervals": gait.intervals,
         "seconds": seconds,
     }
+
+
+def timed_plan(sw: gaitopt.Swimmer, options: dict) -> tuple[float, gaitopt.Gait]:
+    """The median time of ``REPEATS`` plans (as the main problem's: one run varies by up to 30% on
+    this machine), and the last plan's gait (each run finds the same one)."""
+    times, gait = [], None
+    for _ in range(REPEATS):
+        t = time.perf_counter()
+        gait = gaitopt.plan(sw, None, throw=False, **options)
+        times.append(time.perf_counter() - t)
+    return float(np.median(times)), gait
 
 
 def table_rows(reference: dict) -> list[dict]:
@@ -98,22 +120,21 @@ def table_rows(reference: dict) -> list[dict]:
             ("most efficient", {"objective": "efficiency", "start": "reference"}),  # the default start is free
             ("most efficient, free start", {"objective": "efficiency", "start": "free"}),
             ("most efficient, free start, growth", {"objective": "efficiency", "start": "free", "search": "growth"}),
+            (ANY_DIRECTION, {"objective": "efficiency", "start": "free", "direction": None}),
             (f"fastest, |u| <= {RATE:g}", {"objective": "displacement", "max_rate": RATE}),
         ):
+            options = {"direction": FORWARD, "transverse": "zero", **options}
             first = None
             if options["objective"] == "efficiency":  # compiled by default: the first plan of a model compiles (fresh cache)
                 t = time.perf_counter()
-                gaitopt.plan(sw, None, direction=FORWARD, transverse="zero", throw=False, **options)
+                gaitopt.plan(sw, None, throw=False, **options)
                 first = time.perf_counter() - t
-            t = time.perf_counter()
-            gait = gaitopt.plan(sw, None, direction=FORWARD, transverse="zero", throw=False, **options)
-            rows.append(row(name, form, gait, time.perf_counter() - t))
+            seconds, gait = timed_plan(sw, options)
+            rows.append(row(name, form, gait, seconds))
             rows[-1]["seconds_first"] = first
-            rows[-1]["compiled"] = gaitopt.Planner(sw, direction=FORWARD, transverse="zero", **options).options.compile
-            t = time.perf_counter()
-            threaded = gaitopt.plan(sw, None, direction=FORWARD, transverse="zero", throw=False, threads=THREADS, **options)
-            rows[-1]["seconds_threads"] = time.perf_counter() - t
-            rows[-1]["threads_same"] = bool(threaded.status == gait.status and threaded.efficiency(FORWARD) == rows[-1]["efficiency"])
+            rows[-1]["compiled"] = gaitopt.Planner(sw, **options).options.compile
+            rows[-1]["seconds_threads"], threaded = timed_plan(sw, {**options, "threads": THREADS})
+            rows[-1]["threads_same"] = bool(threaded.status == gait.status and threaded.efficiency() == rows[-1]["efficiency"])
             rows[-1]["ratio"] = rows[-1]["seconds"] / reference["seconds"]
             rows[-1]["ratio_threads"] = rows[-1]["seconds_threads"] / reference["seconds_threads"]
             print(f"  {name:11s} {form:18s} {rows[-1]['status']:20s} efficiency {rows[-1]['efficiency']:.4g}  speed {rows[-1]['speed']:.4g}"
@@ -127,6 +148,7 @@ def figure_data() -> dict:
         sw = models.create(name)
         best = gaitopt.plan(sw, None, objective="efficiency", direction=FORWARD, transverse="zero", start="reference")
         grown = gaitopt.plan(sw, None, objective="efficiency", direction=FORWARD, transverse="zero", start="reference", search="growth", throw=False)
+        bound = gaitopt.plan(sw, None, objective="efficiency", direction=None, transverse="zero", start="free", throw=False)
         planner = gaitopt.Planner(sw)
         family = []
         for d in FRACTIONS * best.cycle_displacement[0]:
@@ -138,9 +160,12 @@ def figure_data() -> dict:
             "growth": {"status": grown.status.value, "efficiency": grown.efficiency(), "metric_length": metric_length(grown), "distance": float(grown.cycle_displacement[0]),
                        "runs": [{"intervals": r.intervals, "status": r.ipopt_status, "iterations": r.iterations, "objective": r.objective, "label": r.label} for r in grown.solver.runs]},
             "energy_optimal": family,
+            "any_direction": {"status": bound.status.value, "efficiency": bound.efficiency(), "metric_length": metric_length(bound),
+                              "displacement": [float(v) for v in bound.cycle_displacement]},
         }
         top = max((f["efficiency"] for f in family), default=float("nan"))
-        print(f"  {name}: optimum {best.efficiency():.4g}, with search='growth' {grown.efficiency():.4g} ({grown.status.value}); energy-optimal family up to {top:.4g}", flush=True)
+        print(f"  {name}: optimum {best.efficiency():.4g}, with search='growth' {grown.efficiency():.4g} ({grown.status.value}); "
+              f"energy-optimal family up to {top:.4g}; any direction {bound.efficiency():.4g} ({bound.status.value})", flush=True)
     return data
 
 
@@ -151,6 +176,17 @@ def _best_run(runs: list[dict]) -> str:
         return "none converged"
     r = min(ok, key=lambda r: r["objective"])
     return f"{-r['objective']:.4g} on N = {r['intervals']}, failed verification; {len(runs)} runs"
+
+
+def _bound_text(d: dict, family: list[dict]) -> str:
+    """The figure's bound, the best loop in any direction, and whether every plotted gait lies below it."""
+    b = d["any_direction"]
+    if b["status"] != "optimal":
+        return f"; the best loop in any direction: {b['status']}."
+    x, y, _ = b["displacement"]
+    below = all(f["efficiency"] <= b["efficiency"] * (1 + 1e-6) for f in family) and d["optimum"]["efficiency"] <= b["efficiency"] * (1 + 1e-6)
+    return (f"; the best loop in any direction (free start) {b['efficiency']:.4g}, moving along ({x:.3g}, {y:.3g}), "
+            f"bounds every gait plotted: {'yes' if below else 'NO'}.")
 
 
 def timed_problem(stem: str, threads: int = 1) -> tuple[float, gaitopt.Gait]:
@@ -186,10 +222,11 @@ def write(rows: list[dict], fig: dict, speed: dict) -> None:
         f"Run with casadi {ca.__version__} and numpy {np.__version__} (local optima can move with them).",
         "",
         "Command: `python benchmarks/problem_forms.py`. T = 1, start at each model's reference shape, default",
-        f"parameters and bounds (free start: start='free'); forward = direction (1, 0, 0) with transverse='zero'; fastest under |u_i| <= {RATE:g}.",
+        f"parameters and bounds (free start: start='free'); forward = direction (1, 0, 0) with transverse='zero'; fastest under |u_i| <= {RATE:g};",
+        "in any direction: direction=None (d = |(x, y)|) with transverse='zero' (no net rotation), which bounds every forward row's efficiency.",
         "Efficiency = d / sqrt(E T); metric length = int sqrt(u^T M u) dt; extent = largest range of a shape",
         "variable over its bound span. Every plan starts on the default 40 intervals; N is the final mesh.",
-        f"Time: one plan, build included; ratio: to the main problem `problems/{speed['reference']['problem']}.toml`",
+        f"Time: a median of {REPEATS} plans, build included; ratio: to the main problem `problems/{speed['reference']['problem']}.toml`",
         f"({speed['reference']['seconds']:.2f} s, a median of {REPEATS}) in this run (goal <= 3). The last two columns: the",
         f"same plan with `threads={THREADS}`, and its ratio to the main problem with `threads={THREADS}`",
         f"({speed['reference']['seconds_threads']:.2f} s); every threaded plan found the same gait: "
@@ -197,7 +234,7 @@ def write(rows: list[dict], fig: dict, speed: dict) -> None:
         "C: compiled C by default (`compile=None`: the efficiency's search, where a C compiler is found). The libraries",
         "of this run are compiled afresh (an empty `GAITOPT_CACHE`): 'first run' is each efficiency plan's first run,",
         "which for a model's first efficiency plan includes compiling its libraries (Purcell's were compiled by",
-        "`purcell_most_efficient.toml` above; every start and mesh shares them); 'time' is the run after it.",
+        "`purcell_most_efficient.toml` above; every start and mesh shares them); 'time' is the median of the runs after it.",
         "",
         f"| model | gait | status | efficiency | speed | energy | metric length | extent | N | C | first run (s) | time (s) | ratio | threads={THREADS} (s) | ratio |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
@@ -218,7 +255,8 @@ def write(rows: list[dict], fig: dict, speed: dict) -> None:
             + (f"{d['growth']['efficiency']:.4g} (d = {d['growth']['distance']:.3g})" if d["growth"]["status"] == "optimal" else
                f"{d['growth']['status']} (its best converged run: " + _best_run(d["growth"]["runs"]) + ")")
             + f"; the best of {len(fam)} energy-optimal gaits"
-            + (f" {top['efficiency']:.4g} (to x = {top['distance']:.3g})." if top else ": none verified.")
+            + (f" {top['efficiency']:.4g} (to x = {top['distance']:.3g})" if top else ": none verified")
+            + _bound_text(d, fam)
         )
     ref = speed["reference"]
     lines += [
@@ -244,10 +282,13 @@ def write(rows: list[dict], fig: dict, speed: dict) -> None:
         ax.plot(d["optimum"]["metric_length"], d["optimum"]["efficiency"], "*", ms=16, label="efficiency optimum")
         if d["growth"]["status"] == "optimal":  # a failed plan has no optimum to mark (the table says so)
             ax.plot(d["growth"]["metric_length"], d["growth"]["efficiency"], "P", ms=12, label='efficiency optimum, search="growth"')
+        if d["any_direction"]["status"] == "optimal":
+            ax.axhline(d["any_direction"]["efficiency"], ls="--", c="k", lw=1, label="bound: the best loop in any direction (free start)")
         ax.set_xlabel("metric length of the loop, int sqrt(u^T M u) dt")
         ax.set_ylabel("efficiency d / sqrt(E T)")
         ax.set_title(name)
-        ax.legend()
+        ax.set_ylim(top=1.4 * max([d["any_direction"]["efficiency"]] * (d["any_direction"]["status"] == "optimal") + [f["efficiency"] for f in fam] + [d["optimum"]["efficiency"]]))
+        ax.legend(loc="upper left", fontsize="small")
     figure.tight_layout()
     figure.savefig(OUT / "problem_forms.png", dpi=120)
 

@@ -37,7 +37,8 @@ Problem forms (the objective and what the gait must reach):
     of each piece at constant power), which tends to the loop's own. The stretching
     swimmer's best loop moves sideways (0.1696), so its forward answer (0.1240, which turns
     by up to 1.27 rad within the cycle) lies below that supremum; ``search="growth"`` and
-    finer meshes reach farther (0.1331; from the reference shape 0.1559, 14 strokes on 460 intervals at IPOPT's iteration limit).
+    finer meshes reach farther (0.1331; from the reference shape 0.1559, about 16 strokes
+    on 460 intervals, at IPOPT's iteration limit).
 
   The bound to compare with: a gait with the transverse motion pinned is a feasible gait of
   ``direction=None`` with ``transverse="zero"`` (``|(x, y)| >= w . (x, y)`` for ``|w| = 1``,
