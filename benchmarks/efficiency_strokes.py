@@ -22,7 +22,9 @@ optimum of the free-start problem.
 
 For each controllable library model: the efficiency plan's status, efficiency, energy,
 strokes per cycle (:func:`strokes`) and time; each budgeted plan's status, efficiency and
-strokes; the best verified gain of the budgets above 1; the free-start efficiency plan.
+strokes; the best verified gain of the budgets above 1; the free-start efficiency plan; the
+most efficient loop in any direction (``direction=None``, free start), whose global optimum
+bounds them all (the planner's answer to it is a local optimum too).
 
 Run:  python benchmarks/efficiency_strokes.py
 Writes benchmarks/results/efficiency_strokes.md and .json; results/efficiency_strokes.txt is its stdout.
@@ -116,6 +118,10 @@ def run() -> list[dict]:
         free, seconds = timed(sw, objective="efficiency", start="free")
         row["free_start"] = summary(free, seconds)
         print(f"  start free: efficiency plan {free.status.value} {free.efficiency(FORWARD):.4g} in {seconds:.1f} s", flush=True)
+        t = time.perf_counter()
+        bound = gaitopt.plan(sw, None, objective="efficiency", direction=None, transverse=PINNED, start="free", throw=False)
+        row["any_direction"] = {"status": bound.status.value, "efficiency": bound.efficiency(), "seconds": time.perf_counter() - t}
+        print(f"  the best loop in any direction, start free: {bound.status.value} {bound.efficiency():.4g}", flush=True)
         rows.append(row)
     return rows
 
@@ -143,10 +149,14 @@ def write(rows: list[dict]) -> None:
         "plan's value is a better gait of the efficiency problem: the plan's answer is then a local optimum.",
         f"Gain: the best verified entry of the budgets {', '.join(f'{k:g}' for k in larger)} over the answer. At k = 1 the",
         "budgeted plan reproduces a global answer. Start free: the efficiency plan with start='free', a relaxation",
-        "of the fixed start. Efficiency = d / sqrt(E T); strokes = most turning points of a shape variable per cycle, halved.",
+        "of the fixed start. Any direction: the most efficient loop with direction=None (|(x, y)|), transverse='zero',",
+        "start free, whose global optimum bounds every entry (each forward gait is one of its feasible gaits) and, for a",
+        "swimmer that can turn, is the supremum of the forward efficiency (gaitopt.problem); 'yes': above every verified",
+        "entry of the row ('NO': the planner's answer in any direction is a local optimum below one of them).",
+        "Efficiency = d / sqrt(E T); strokes = most turning points of a shape variable per cycle, halved.",
         "",
-        f"| model | efficiency plan (strokes, time) | {head} | gain | start free |",
-        "|---|---|" + "---|" * len(BUDGETS) + "---|---|",
+        f"| model | efficiency plan (strokes, time) | {head} | gain | start free | any direction (above the row) |",
+        "|---|---|" + "---|" * len(BUDGETS) + "---|---|---|",
     ]
     for r in rows:
         o = r["optimum"]
@@ -156,7 +166,11 @@ def write(rows: list[dict]) -> None:
         f = r["free_start"]
         plan_text = f"{o['efficiency']:.4g} ({o['strokes']:g}, {o['seconds']:.1f} s)" + ("" if verified(o) else f" {o['status']}")
         free_text = f"{f['efficiency']:.4g}" + ("" if verified(f) else f" ({f['status']})")
-        lines.append(f"| {r['model']} | {plan_text} | " + " | ".join(cells) + f" | {gain} | {free_text} |")
+        a = r["any_direction"]
+        row_values = [p["efficiency"] for p in [o, f, *r["budgeted"]] if verified(p)]
+        bounds = all(v <= a["efficiency"] * (1 + 1e-6) for v in row_values)
+        any_text = f"{a['efficiency']:.4g} ({'yes' if bounds else 'NO'})" if verified(a) else a["status"]
+        lines.append(f"| {r['model']} | {plan_text} | " + " | ".join(cells) + f" | {gain} | {free_text} | {any_text} |")
     text = "\n".join(lines) + "\n"
     (OUT / "efficiency_strokes.md").write_text(text)
     (OUT / "efficiency_strokes.json").write_text(json.dumps(rows, indent=1, allow_nan=False))

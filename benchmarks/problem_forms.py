@@ -17,9 +17,9 @@
    first) apart from the timed runs.
    A third efficiency row: the free start with ``search="growth"`` (the best loop's optimum
    grown to ``d >= 1.5 d*`` and freed); a fourth: the most efficient loop in any direction
-   (``direction=None``, ``transverse="zero"``, free start), which bounds every forward answer
-   (each forward gait is one of its feasible gaits) and is the forward efficiency's supremum
-   for a swimmer that can turn (:mod:`gaitopt.problem`).
+   (``direction=None``, ``transverse="zero"``, free start), whose global optimum bounds every
+   forward answer (each forward gait is one of its feasible gaits) and, for a swimmer that can
+   turn, is the forward efficiency's supremum (:mod:`gaitopt.problem`).
 2. Figure: efficiency against metric length for Purcell's, the sliding and the stretching swimmer:
    the energy-optimal forward gaits to a row of distances (each a feasible gait of the
    efficiency problem), with the efficiency optimum (fixed start) marked, by the default search
@@ -184,9 +184,12 @@ def _bound_text(d: dict, family: list[dict]) -> str:
     if b["status"] != "optimal":
         return f"; the best loop in any direction: {b['status']}."
     x, y, _ = b["displacement"]
-    below = all(f["efficiency"] <= b["efficiency"] * (1 + 1e-6) for f in family) and d["optimum"]["efficiency"] <= b["efficiency"] * (1 + 1e-6)
+    plotted = [f["efficiency"] for f in family] + [d["optimum"]["efficiency"]]
+    if d["growth"]["status"] == "optimal":
+        plotted.append(d["growth"]["efficiency"])
+    below = all(e <= b["efficiency"] * (1 + 1e-6) for e in plotted)
     return (f"; the best loop in any direction (free start) {b['efficiency']:.4g}, moving along ({x:.3g}, {y:.3g}), "
-            f"bounds every gait plotted: {'yes' if below else 'NO'}.")
+            f"above every gait plotted: {'yes' if below else 'NO'}.")
 
 
 def timed_problem(stem: str, threads: int = 1) -> tuple[float, gaitopt.Gait]:
@@ -223,7 +226,8 @@ def write(rows: list[dict], fig: dict, speed: dict) -> None:
         "",
         "Command: `python benchmarks/problem_forms.py`. T = 1, start at each model's reference shape, default",
         f"parameters and bounds (free start: start='free'); forward = direction (1, 0, 0) with transverse='zero'; fastest under |u_i| <= {RATE:g};",
-        "in any direction: direction=None (d = |(x, y)|) with transverse='zero' (no net rotation), which bounds every forward row's efficiency.",
+        "in any direction: direction=None (d = |(x, y)|) with transverse='zero' (no net rotation), whose global optimum bounds every forward row's",
+        "efficiency (each forward gait is one of its feasible gaits; the planner's answer is a local optimum, so a row above it shows it local).",
         "Efficiency = d / sqrt(E T); metric length = int sqrt(u^T M u) dt; extent = largest range of a shape",
         "variable over its bound span. Every plan starts on the default 40 intervals; N is the final mesh.",
         f"Time: a median of {REPEATS} plans, build included; ratio: to the main problem `problems/{speed['reference']['problem']}.toml`",

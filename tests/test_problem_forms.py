@@ -157,9 +157,10 @@ def test_most_efficient_gait_with_pinned_transverse_verifies_on_the_default_mesh
 @pytest.mark.slow
 def test_the_efficiency_along_a_direction_is_bounded_by_the_best_loop_in_any_direction_and_reaches_towards_it():
     """Stretching: its most efficient loop that does not turn (``direction=None``, ``transverse="zero"``,
-    free start) moves sideways, by ``v`` at efficiency ``eta*``. Every gait with the transverse motion
-    pinned is a feasible gait of that problem, so ``eta*`` bounds the forward answer and every
-    energy-optimal forward gait. Conversely, a loop C that turns by the angle ``phi`` mapping ``v`` onto
+    free start) moves sideways, by ``v`` at efficiency ``eta*``, and keeps its orientation within the
+    cycle (so no phase of it moves forward). Every forward gait with the transverse motion pinned is a
+    feasible gait of that problem, so its optimum bounds the forward answer and every energy-optimal
+    forward gait. Conversely, a loop C that turns by the angle ``phi`` mapping ``v`` onto
     +x, then the loop m times, then C backwards, moves by ``C v^m C^-1 = (m |v|, 0, 0)`` (conjugation:
     C's own translation cancels), at efficiency ``m |v| / (2 L_C + m L)`` at constant power (``L =
     sqrt(E T)`` of each piece), which tends to ``eta*`` and passes the forward answer: the forward
@@ -169,6 +170,7 @@ def test_the_efficiency_along_a_direction_is_bounded_by_the_best_loop_in_any_dir
     best = plan(sw, None, objective="efficiency", direction=None, transverse="zero")
     v, eta = best.cycle_displacement, best.efficiency()
     assert best.status is Status.OPTIMAL and abs(v[2]) < 1e-8 and abs(v[1]) > 10 * abs(v[0])  # sideways
+    assert np.max(np.abs(best.node_poses[..., 2])) < 1e-6  # at every phase: a free start elsewhere on it moves sideways too
     forward = plan(sw, None, objective="efficiency", direction=FORWARD, transverse="zero")
     assert forward.status is Status.OPTIMAL and forward.efficiency(FORWARD) < eta
     energy_optimal = plan(sw, (0.5 * forward.cycle_displacement[0], 0.0, 0.0))
@@ -176,7 +178,7 @@ def test_the_efficiency_along_a_direction_is_bounded_by_the_best_loop_in_any_dir
 
     s_star = best.node_shapes[0, 0]
     phi = -float(np.arctan2(v[1], v[0]))
-    turn = plan(sw, (0.0, 0.0, phi), start=tuple(s_star))
+    turn = plan(sw, (0.05, 0.02, phi), start=tuple(s_star))  # a turn that also translates: conjugation cancels it
     L_turn, L_loop = np.sqrt(turn.energy_per_cycle * turn.duration), np.sqrt(best.energy_per_cycle * best.duration)
 
     def moved(m):  # the group law: C, then the loop m times, then C^-1
