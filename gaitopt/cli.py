@@ -18,7 +18,7 @@ from .errors import GaitoptError, InputError, PlanningError, UncontrollableError
 from .flow import Flow, FlowComparison
 from .gait import Gait, rounding_noise_to_zero
 from .limits import MAX_DPI, MAX_SHAPE_GRID, check_limit, check_model_scales
-from .options import DEFAULT_ENERGY_TOLERANCE, DEFAULT_TOLERANCE
+from .options import DEFAULT_ENERGY_TOLERANCE, DEFAULT_TOLERANCE, Search
 from .problem import default_start
 from .verification import DEFAULT_ATOL, DEFAULT_RTOL
 from ._arithmetic import parse_number
@@ -237,6 +237,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
     problem = load_problem(args.file)
     check_limit("threads", check_integer("--threads", args.threads, 1), where="--threads")
+    if args.search is not None and problem.prescribed is not None:
+        raise InputError(f"--search is for planned gaits; {problem.path} simulates a [prescribed] gait")
     check_outputs([("--json", args.json, None), *_figure_outputs(args)], inputs=[args.file])
     live = not args.quiet and problem.prescribed is None and args.threads == 1  # a prescribed gait runs no IPOPT; threads report no progress
     if not args.quiet:
@@ -248,6 +250,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         overrides: dict[str, Any] = {} if progress is None else {"progress": progress}
         if args.threads != 1 and problem.prescribed is None:
             overrides["threads"] = args.threads
+        if args.search is not None:
+            overrides["search"] = args.search
         gait = solve_problem(problem, throw=False, **overrides)
     except KeyboardInterrupt:
         interrupted = True
@@ -511,6 +515,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no live IPOPT progress line")
     p.add_argument("--threads", type=int, default=1, metavar="N",
                    help="run up to N of the search's IPOPT starts at once (default 1; N > 1 shows no progress line)")
+    p.add_argument("--search", choices=[s.value for s in Search],
+                   help="the global search, instead of the file's (default: its [discretisation] search, else screen); "
+                        "growth is for objective = \"efficiency\" with a direction")
     p.set_defaults(func=_cmd_plan)
 
     p = sub.add_parser("show", help="draw a saved gait: its summary figure and/or an animation", epilog=EPILOG_SHOW, formatter_class=raw)

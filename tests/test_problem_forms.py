@@ -570,6 +570,22 @@ def test_displacement_problem_file_through_the_cli(tmp_path, capsys):
     assert "per cycle     displacement" in capsys.readouterr().out
 
 
+def test_the_cli_chooses_the_global_search_and_refuses_one_that_does_not_apply(tmp_path, capsys):
+    from gaitopt.cli import main
+
+    path = tmp_path / "near.toml"
+    path.write_text('model = "purcell"\n[target]\nx = 0.02\n[discretisation]\nintervals = 16\nstarts = 1\n')
+    out = tmp_path / "near.json"
+    assert main(["plan", str(path), "--quiet", "--search", "none", "--json", str(out)]) == 0
+    assert Gait.load(out).optimality.search == "none"
+    assert main(["plan", str(path), "--quiet", "--search", "growth"]) == 2
+    assert "search='growth' grows the best optimum of objective='efficiency'" in capsys.readouterr().err
+    given = tmp_path / "given.toml"
+    given.write_text(PURCELL + '[prescribed]\nduration = 1.0\nmean = [0, 0]\ncos = [[0.1, 0]]\nsin = [[0, 0.1]]\n')
+    assert main(["plan", str(given), "--quiet", "--search", "screen"]) == 2
+    assert "--search is for planned gaits" in capsys.readouterr().err
+
+
 def test_problem_files_choose_the_global_search(tmp_path):
     """``search`` in [discretisation] reaches the planner as the API's keyword does."""
     from gaitopt.problem_file import load_problem
