@@ -33,27 +33,26 @@ Problem forms (the objective and what the gait must reach):
   - a direction that the swimmer's best loop (with no net turn) does not move along from
     any of its points (a free start elsewhere on a loop turns its start frame by the body's
     orientation there): a loop C that turns by the angle mapping that loop's motion ``v``
-    onto the direction, the loop m times, then C
-    backwards move by ``C v^m C^-1``, a pure translation ``m |v|`` along the direction (C's
-    own translation cancels), at efficiency ``m |v| / (2 L_C + m L)`` (``L = sqrt(E T)``
-    of each piece at constant power), which tends to the loop's own. The stretching
-    swimmer's best loop moves sideways (0.1696) and keeps its orientation throughout, so
-    its forward answer (0.1240, which turns
-    by up to 1.27 rad within the cycle) lies below that supremum; ``search="growth"`` and
-    finer meshes reach farther (0.1331; from the reference shape 0.1559, about 16 strokes
-    on 460 intervals, at IPOPT's iteration limit).
+    onto the direction, the loop m times, then C backwards move by ``C v^m C^-1``, a pure
+    translation ``m |v|`` along the direction (C's own translation cancels), at efficiency
+    ``m |v| / (2 L_C + m L)`` (``L = sqrt(E T)`` of each piece at constant power), which
+    tends to the loop's own. The stretching swimmer's best loop moves sideways (0.1696)
+    and keeps its orientation throughout, so its forward answer (0.1240, which turns by up
+    to 1.27 rad within the cycle) lies below that supremum; ``search="growth"`` and finer
+    meshes reach farther (0.1331; from the reference shape 0.1559, about 16 strokes on 460
+    intervals, at IPOPT's iteration limit).
 
   The bound to compare with: a gait along a direction ``w`` on (x, y) alone (no weight on
   theta) with ``transverse="zero"`` is a feasible gait of ``direction=None`` with
   ``transverse="zero"`` (``|(x, y)| >= w . (x, y)`` for ``|w| = 1``, no rotation), the best
   loop in any direction, so the global optimum of that problem (free start) bounds every
   such answer, from a fixed start too; the planner's answer to it is a local optimum as
-  well (growing's falls below its forward answer; ``tests/test_problem_forms.py``,
-  ``benchmarks/problem_forms.py`` tabulates both). A free transverse motion is no such
-  gait: Purcell's forward efficiency with ``transverse="free"`` is 0.0888, turning
-  0.54 rad per cycle. To probe a fixed start's strokes, compare its
-  answer with ``objective="displacement"`` under ``max_energy`` budgets of a few times its
-  energy (``benchmarks/efficiency_strokes.py``).
+  well (growing's falls below its forward answer). ``tests/test_problem_forms.py`` checks
+  the bound and the supremum for stretching; ``benchmarks/problem_forms.py`` tabulates both
+  problems for every model. A free transverse motion is no such gait: Purcell's forward
+  efficiency with ``transverse="free"`` is 0.0888, turning 0.54 rad per cycle. To probe a
+  fixed start's strokes, compare its answer with ``objective="displacement"`` under
+  ``max_energy`` budgets of a few times its energy (``benchmarks/efficiency_strokes.py``).
 
 ``periodic=False`` makes a free stroke: one horizon of length ``T`` whose end shape is
 ``end`` (a shape, ``"free"`` or ``"start"``) instead of the start shape.
