@@ -279,7 +279,9 @@ def make_problem(
     direction
         Weights ``w`` on ``(x, y, theta)`` of the displacement to maximise (not all zero),
         normalised to ``|w| = 1`` (so ``(10, 0, 0)`` is ``(1, 0, 0)``); ``None`` for the
-        distance ``|(x, y)|``. Displacement objectives only.
+        distance ``|(x, y)|`` (with ``transverse="zero"`` and the efficiency: the best loop in any
+        direction, which bounds every efficiency along a direction on (x, y); see the module
+        docstring). Displacement objectives only.
     transverse
         ``"free"`` or ``"zero"`` (pin the components of the displacement outside ``direction``).
     max_energy
