@@ -35,6 +35,7 @@ _MAX_RADIUS = 0.45  # in units of the room to the nearest bound; 0.5 touches it
 MAX_STROKES = 4  # the most strokes per cycle of a repeated candidate loop (ranked_loops)
 ELLIPSE_LABEL = "ellipse(least-squares areas)"  # the one candidate made for the target's direction
 STRAIGHT_LABEL = "straight stroke"  # the start of every open free stroke's label (open_strokes)
+STILL_LABEL = "still gait"  # the start of a target at the start pose: no shape change (planner._stands_still)
 
 
 @dataclass(frozen=True)
@@ -145,6 +146,12 @@ def open_strokes(pb: PlanningProblem, s0: np.ndarray, g_c: np.ndarray | None) ->
     else:
         scale = 0.9 * reach
     return [Stroke(label, delta * scale)] if np.isfinite(scale) and scale > 0 else []
+
+
+def still(pb: PlanningProblem) -> Loop:
+    """The gait that does not change shape: the loop of radius 0."""
+    n = pb.swimmer.n_shape
+    return Loop(STILL_LABEL, np.zeros((2, n)), np.zeros((2, n)), radius=0.0)
 
 
 def _room(pb: PlanningProblem, s0: np.ndarray) -> np.ndarray:

@@ -25,6 +25,9 @@ class Search(str, Enum):
     GROWTH = "growth"  # the efficiency with a direction: SCREEN's search, then its best optimum grown (d >= 1.5 d*) and freed
 
 
+STILL_SEARCH = "still gait"  # OptimalityEvidence.search of a target at the start pose: no search (the still gait is the global minimum)
+
+
 @dataclass(frozen=True)
 class OptimalityEvidence:
     """What the global search found for one gait.
@@ -32,7 +35,8 @@ class OptimalityEvidence:
     Attributes
     ----------
     search
-        The search that ran (:class:`Search` value).
+        The search that ran (:class:`Search` value), ``"warm start"``, or ``"still gait"`` for a
+        target at the start pose (energy, effort), whose still gait is the global minimum.
     candidates
         Candidate loops tried (on the coarse mesh for the screen of a target; on half the mesh
         for the target-free objectives: every distinct forward loop for the efficiency, every
@@ -109,6 +113,8 @@ class OptimalityEvidence:
 
     def summary(self) -> str:
         """One line for people, e.g. ``screen of 17 loops: 2 local minima (0.8487, 1.067); symmetric counterparts not solved``."""
+        if self.search == STILL_SEARCH:
+            return "no search: the target is the start pose, where standing still costs nothing (the global minimum)"
         if self.search == Search.NONE.value:
             head = f"no global search ({self.candidates} ranked loops)"
         else:

@@ -27,7 +27,7 @@ import numpy as np
 
 from . import _compiled as compiled, _guesses as guesses, _interrupt as interrupt, _search, lie, se2
 from ._callbacks import Progress, StopWhen, print_progress
-from ._optimality import OptimalityEvidence, Search
+from ._optimality import STILL_SEARCH, OptimalityEvidence, Search
 from .body import Swimmer, check_integer
 from .controllability import controllability
 from .errors import InputError, PlanningError, UncontrollableError, UnknownNameError
@@ -507,6 +507,12 @@ def _cycle_target(pb: PlanningProblem, g_star: np.ndarray | None) -> np.ndarray:
     return np.zeros(3) if g_star is None else cycle_displacement(g_star, pb.cycles)
 
 
+def _stands_still(pb: PlanningProblem, g_c: np.ndarray) -> bool:
+    """Whether the gait that does not move is the global optimum: a target at the start pose
+    (``g_c`` the identity, exactly) for the energy or the effort, with the shape free to end where it starts."""
+    return pb.objective in ("energy", "effort") and not np.any(g_c) and (pb.periodic or pb.end is not EndCondition.SHAPE)
+
+
 def _end_shape(pb: PlanningProblem, start: np.ndarray) -> np.ndarray | None:
     """The shape a gait of ``pb`` must end at (its start shape when periodic; None: a free end)."""
     if pb.end is EndCondition.SHAPE:
@@ -715,7 +721,10 @@ class Planner:
         from the last two solutions; a small objective is scaled to order one for it
         (:func:`objective_decade`). A warm start that has not converged
         after 50 IPOPT iterations (unless ``solver_options`` sets ``max_iter``) gives way
-        to a loop even when ``starts=1``. The cheapest verified gait is returned.
+        to a loop even when ``starts=1``. The cheapest verified gait is returned. A target at
+        the start pose (the energy or the effort, the shape free to end where it starts) is
+        answered by the gait that does not change shape, their global minimum, with no search
+        (its evidence says ``"still gait"``), and is no warm start for the next target.
 
         Parameters
         ----------
@@ -787,7 +796,8 @@ class Planner:
             refinements += 1
             build_time += stage.build_time
         if chosen.status is Status.OPTIMAL:
-            stage.remember(chosen.attempt, g_c)
+            if chosen.attempt.label != guesses.STILL_LABEL:  # no warm start for the next target: it has no loop
+                stage.remember(chosen.attempt, g_c)
             self._stage = stage
         report = SolverReport(
             runs=tuple(runs),
@@ -835,6 +845,12 @@ class Planner:
             else:
                 attempts.append(stage.run(stage.solver, "given gait", stage.guess_from_gait(initial_guess), p))
             count -= 1
+        elif _stands_still(pb, g_c):
+            # the target is the start pose: standing still costs nothing, the global minimum of the
+            # energy and the effort (both >= 0), so one run from it instead of a search (whose optima
+            # would be rounding noise, 1e-18 to 1e-7, and take a sweep's origin cell seconds)
+            attempts.append(stage.run(stage.solver, guesses.STILL_LABEL, stage.guess_from_loop(guesses.still(pb), pb.nominal_start), p))
+            count = 0  # should it fail, the fallback below runs a loop
         elif self._near(stage, g_c):
             x0, lam_x, lam_g = self._warm_point(stage, g_c)
             attempts.append(stage.run(stage.warm_solver(objective_decade(stage.last.objective)), "warm start", x0, p, lam_x, lam_g))
@@ -963,6 +979,8 @@ class Planner:
         K = pb.cycles
         if screened is None:
             label = "warm start" if any(r.label == "warm start" for r in runs) else Search.NONE.value
+            if any(r.label == guesses.STILL_LABEL for r in runs):
+                label = STILL_SEARCH
             energies = _search.distinct(sorted(r.objective * K for r in runs if r.converged), key=float)
             return OptimalityEvidence(label, len(runs) - straight, len(energies), tuple(energies), straight=straight)
         found, tried = screened[0], screened[1]

@@ -180,3 +180,32 @@ def test_a_coarse_minimum_re_solved_on_the_full_mesh_is_counted_once():
     runs[0] = StartReport("a (screened)", 40, "Maximum_Iterations_Exceeded", 300, 1.5, 1e-3, False)  # its re-solve failed
     ev = planner._evidence(runs, (found, 16), 1)
     assert ev.energies == (1.33, 1.00, 2.00) and ev.coarse == 2  # "a" stays a coarse minimum
+
+
+@pytest.mark.parametrize("name, options", [
+    ("purcell", {}), ("stretching", {"start": "free"}), ("growing", {"cycles": 3}),
+    ("purcell", {"objective": "effort"}), ("stretching", {"periodic": False, "end": "free"}),
+])
+def test_a_target_at_the_start_pose_is_the_still_gait_without_a_search(name, options, library):
+    """Energy and effort are >= 0 and vanish for the gait that does not change shape, which
+    reaches the start pose: it is the global minimum, so one run from it answers, instead of a
+    search whose optima would be rounding noise; the evidence says so, and a gait file keeps it."""
+    gait = gaitopt.plan(library[name], (0.0, 0.0, 0.0), **options)
+    assert gait.succeeded and gait.verification.passed and gait.energy < 1e-12
+    assert [r.label for r in gait.solver.runs] == [guesses.STILL_LABEL]
+    assert np.ptp(gait.node_shapes.reshape(-1, library[name].n_shape), axis=0).max() < 1e-6
+    assert gait.optimality.search == "still gait" and "standing still costs nothing" in gait.optimality.summary()
+    assert Gait.from_dict(json.loads(json.dumps(gait.to_dict()))).optimality == gait.optimality
+
+
+def test_the_still_gait_is_no_warm_start_nor_taken_where_the_shape_must_move(library):
+    """After the start pose the next target warm-starts from the gait before it (the still gait
+    has no loop to continue); a free stroke to another end shape must move, and searches."""
+    planner = gaitopt.Planner(library["purcell"], starts=2)
+    planner.solve((0.02, 0.0, 0.0))
+    assert planner.solve((0.0, 0.0, 0.0)).optimality.search == "still gait"
+    after = planner.solve((0.025, 0.0, 0.0))
+    assert after.solver.runs[0].label == "warm start" and after.solver.runs[0].converged and after.succeeded
+    end = library["purcell"].reference_shape + np.array([0.2, -0.1])
+    moving = gaitopt.plan(library["purcell"], (0.0, 0.0, 0.0), periodic=False, end=end, starts=2)
+    assert guesses.STILL_LABEL not in [r.label for r in moving.solver.runs] and moving.energy > 1e-6
