@@ -46,6 +46,7 @@ import numpy as np
 
 import gaitopt
 from gaitopt import models
+from gaitopt.problem import unit_weights
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "benchmarks" / "results"
@@ -79,7 +80,7 @@ def extent(gait: gaitopt.Gait) -> float:
 def displacement(gait: gaitopt.Gait) -> float:
     """``d`` of one cycle: along the gait's direction, or ``|(x, y)|`` without one."""
     g = gait.cycle_displacement
-    return float(np.hypot(g[0], g[1])) if gait.direction is None else float(np.dot(g, gait.direction) / np.linalg.norm(gait.direction))
+    return float(np.hypot(g[0], g[1])) if gait.direction is None else float(unit_weights(np.asarray(gait.direction, float)) @ g)  # as Gait.efficiency
 
 
 def row(name: str, form: str, gait: gaitopt.Gait, seconds: float) -> dict:

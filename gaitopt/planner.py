@@ -978,9 +978,8 @@ class Planner:
             return OptimalityEvidence(label, tried, len(values), tuple(values), quantity=pb.objective, straight=straight)
         K = pb.cycles
         if screened is None:
-            label = "warm start" if any(r.label == "warm start" for r in runs) else Search.NONE.value
-            if any(r.label == guesses.STILL_LABEL for r in runs):
-                label = STILL_SEARCH
+            labels = {r.label for r in runs}
+            label = STILL_SEARCH if guesses.STILL_LABEL in labels else "warm start" if "warm start" in labels else Search.NONE.value
             energies = _search.distinct(sorted(r.objective * K for r in runs if r.converged), key=float)
             return OptimalityEvidence(label, len(runs) - straight, len(energies), tuple(energies), straight=straight)
         found, tried = screened[0], screened[1]
