@@ -159,6 +159,7 @@ def figure_data() -> dict:
         data[name] = {
             "optimum": {"efficiency": best.efficiency(), "metric_length": metric_length(best)},
             "growth": {"status": grown.status.value, "efficiency": grown.efficiency(), "metric_length": metric_length(grown), "distance": float(grown.cycle_displacement[0]),
+                       "unverified": bool(grown.optimality is not None and grown.optimality.unverified),
                        "runs": [{"intervals": r.intervals, "status": r.ipopt_status, "iterations": r.iterations, "objective": r.objective, "label": r.label} for r in grown.solver.runs]},
             "energy_optimal": family,
             "any_direction": {"status": bound.status.value, "efficiency": bound.efficiency(), "metric_length": metric_length(bound),
@@ -257,7 +258,9 @@ def write(rows: list[dict], fig: dict, speed: dict) -> None:
         top = max(fam, key=lambda f: f["efficiency"]) if fam else None
         lines.append(
             f"- {name}: efficiency optimum {d['optimum']['efficiency']:.4g}, with `search=\"growth\"` "
-            + (f"{d['growth']['efficiency']:.4g} (d = {d['growth']['distance']:.3g})" if d["growth"]["status"] == "optimal" else
+            + (f"{d['growth']['efficiency']:.4g} (d = {d['growth']['distance']:.3g}" + (
+                "; the search's best, as the grown gait failed on every mesh: " + _best_run(d["growth"]["runs"]) + ")" if d["growth"].get("unverified") else ")")
+               if d["growth"]["status"] == "optimal" else
                f"{d['growth']['status']} (its best converged run: " + _best_run(d["growth"]["runs"]) + ")")
             + f"; the best of {len(fam)} energy-optimal gaits"
             + (f" {top['efficiency']:.4g} (to x = {top['distance']:.3g})" if top else ": none verified")

@@ -64,6 +64,10 @@ class OptimalityEvidence:
     quantity
         What ``energies`` holds: ``"energy"`` (the objective of a target), or the maximised
         ``"displacement"`` or ``"efficiency"``.
+    unverified
+        Whether the second of ``energies`` (a maximised objective's, then the first mesh's best)
+        is the growth step's optimum (``search="growth"``), which failed verification on every
+        refined mesh, so that the search's best is the answer.
     """
 
     search: str
@@ -75,6 +79,7 @@ class OptimalityEvidence:
     counterparts: tuple[str, ...] = ()
     quantity: str = "energy"
     straight: int = 0
+    unverified: bool = False
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dictionary (see :meth:`from_dict`)."""
@@ -88,6 +93,7 @@ class OptimalityEvidence:
             "counterparts": list(self.counterparts),
             "quantity": self.quantity,
             "straight": self.straight,
+            "unverified": self.unverified,
         }
 
     @classmethod
@@ -109,6 +115,7 @@ class OptimalityEvidence:
             counterparts=tuple(str(c) for c in data.get("counterparts", ())),
             quantity=str(data.get("quantity", "energy")),
             straight=int(data.get("straight", 0)),
+            unverified=bool(data.get("unverified", False)),
         )
 
     def summary(self) -> str:
@@ -123,7 +130,10 @@ class OptimalityEvidence:
             head += " and the straight stroke"
         energies = ", ".join(f"{e:.4g}" for e in self.energies[:4]) + (", ..." if len(self.energies) > 4 else "")
         if self.quantity != "energy":  # a maximised objective: no target, so no counterparts
-            return f"{head}: {self.local_optima} local optim{'um' if self.local_optima == 1 else 'a'} of the {self.quantity} ({energies})"
+            line = f"{head}: {self.local_optima} local optim{'um' if self.local_optima == 1 else 'a'} of the {self.quantity} ({energies})"
+            if self.unverified:
+                line += f"; the growth step's {self.energies[1]:.4g} failed verification on every mesh"
+            return line
         line = f"{head}: {self.local_optima} local minim{'um' if self.local_optima == 1 else 'a'} ({energies})"
         if self.symmetric_agree is not None:
             line += f"; counterparts {', '.join(self.counterparts)} {'agree' if self.symmetric_agree else 'DISAGREE'}"

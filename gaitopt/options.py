@@ -151,6 +151,8 @@ class SolverOptions:
         again with ``d >= 1.5 d*`` and freed, which reaches the optima of larger loops that no
         candidate loop leads to (stretching's most efficient forward gait: see
         :data:`gaitopt.planner.GROWTH`), at the cost of two more runs and often a finer mesh.
+        Should the grown gait fail verification on every refined mesh, the answer is the
+        screen's best, and its ``optimality`` says that the growth step's optimum failed.
     """
 
     starts: int = 4

@@ -115,6 +115,7 @@ class _Attempt:
     violation: float
     solve_time: float
     eligible: bool = True  # may be the answer (not a growth step's run that gained nothing, see Planner._grown)
+    grown: bool = False  # a growth step's run (Planner._grown): should it fail verification on every mesh, the search's best is the answer
 
     @property
     def converged(self) -> bool:
@@ -602,7 +603,8 @@ class Planner:
           instead, on half the mesh, and each distinct optimum found there again on the full
           mesh (:func:`gaitopt._search.every_loop`; a mesh below 24 intervals is not halved)
           (``"growth"`` then solves its best optimum ``d*`` again with
-          ``d >= 1.5 d*`` and frees it: the optima of larger loops, :data:`GROWTH`), and the
+          ``d >= 1.5 d*`` and frees it: the optima of larger loops, :data:`GROWTH`; should that
+          gait fail verification on every refined mesh, the search's best is the answer), and the
           displacement's within ``max_energy`` every candidate loop (backward ones included: two
           of Purcell's found its optimum); under a rate bound alone the displacement's starts are
           its best-ranked loops. When a screened search
@@ -755,11 +757,19 @@ class Planner:
         g_c = _cycle_target(self.problem, g_star)
         stage = self._base if initial_guess is not None else self._stage
         runs: list[StartReport] = []
+        reported: list[_Attempt] = []  # the runs' attempts, in the same order
         build_time = stage.build_time
         screened: tuple[Any, ...] | None = None  # what the global search found (see _search.screen)
         refinements = 0  # of this solve (the stage may be a refined mesh of an earlier one)
         strokes = False  # the second search, with repeated strokes (see _attempts)
         first = (stage, count, initial_guess)
+        # the growth step's gait, the first mesh's best, may fail verification on every refined
+        # mesh: then the first mesh's other runs are selected from again (measured, session 17:
+        # Purcell's fixed start, its grown 0.0591 failed on N = 94 and did not converge on 210,
+        # where the search's 0.0486 verified on the base mesh)
+        retry: list[_Attempt] | None = None  # the first mesh's runs but the grown ones, once they failed
+        fallback: list[_Attempt] | None = None
+        unverified = False  # whether the retry ran
         while True:
             # a failed re-solve on a refined mesh leaves the rest to the search with repeated strokes, when it will run
             second_search_follows = refinements > 0 and not strokes and screened is not None and self.problem.needs_target and _has_loops(self.problem)
@@ -767,13 +777,21 @@ class Planner:
             # and generally worse one (measured, session 16: stretching's fixed-start growth optimum
             # 0.1547 failed on N = 460 at the iteration limit, and a fresh loop there verified 0.0905)
             maximised_refinement = refinements > 0 and not self.problem.needs_target
-            attempts, screen = self._attempts(
-                stage, g_c, g_star, count, initial_guess, refining=refinements > 0, strokes=strokes,
-                fall_back=not (second_search_follows or maximised_refinement),
-            )
-            screened = screen if screen is not None else screened
-            runs += [stage.report(a) for a in attempts]
+            if retry is not None:  # already reported
+                attempts, retry = retry, None
+            else:
+                attempts, screen = self._attempts(
+                    stage, g_c, g_star, count, initial_guess, refining=refinements > 0, strokes=strokes,
+                    fall_back=not (second_search_follows or maximised_refinement), other_barrier=fallback is None,
+                )
+                screened = screen if screen is not None else screened
+                runs += [stage.report(a) for a in attempts]
+                reported += attempts
             chosen = self._select(stage, attempts, g_star)
+            if refinements == 0:
+                origin = chosen.attempt  # the first mesh's run that the answer is (or was refined from)
+                if origin.grown:
+                    fallback = [a for a in attempts if not a.grown]
             if chosen.status is not Status.OPTIMAL and not strokes and screened is not None and self.problem.needs_target and _has_loops(self.problem) and (
                 chosen.status is Status.NOT_CONVERGED or refinements >= self.options.refine
             ):
@@ -783,6 +801,10 @@ class Planner:
                 stage, count, initial_guess = first
                 continue
             if chosen.status is not Status.VERIFICATION_FAILED or refinements >= self.options.refine:
+                if chosen.status is not Status.OPTIMAL and fallback and any(a.converged and a.eligible for a in fallback):
+                    retry, fallback, refinements, unverified = fallback, None, 0, True
+                    stage, count, initial_guess = first
+                    continue
                 break
             # the mesh proved too coarse: solve again on a refined one, from this candidate
             failed = stage.gait(chosen, None)
@@ -801,19 +823,19 @@ class Planner:
             self._stage = stage
         report = SolverReport(
             runs=tuple(runs),
-            chosen=len(runs) - len(attempts) + attempts.index(chosen.attempt),
+            chosen=next(i for i, a in enumerate(reported) if a is chosen.attempt),
             build_time=build_time,
             solve_time=time.perf_counter() - t0,
             refined_from=None if stage is self._base else self.discretisation.intervals,
         )
-        gait = stage.gait(chosen, report, self._evidence(runs, screened, report.chosen))
+        gait = stage.gait(chosen, report, self._evidence(runs, screened, report.chosen, reported.index(origin), unverified))
         if throw and not gait.succeeded:
             raise PlanningError(gait.failure(), gait=gait)
         return gait
 
     def _attempts(
         self, stage: _Stage, g_c: np.ndarray, g_star: np.ndarray, count: int, initial_guess: Gait | None, refining: bool = False,
-        strokes: bool = False, fall_back: bool = True,
+        strokes: bool = False, fall_back: bool = True, other_barrier: bool = True,
     ) -> tuple[list[_Attempt], tuple[Any, ...] | None]:
         """IPOPT runs on ``stage``: a given gait (``refining``: the failed gait of a coarser mesh) or
         a warm start, then the global search (or bracket loops); with what the coarse screen found, when it ran.
@@ -822,7 +844,9 @@ class Planner:
         loop run several times per cycle too (:func:`gaitopt._guesses.ranked_loops`), with no
         given gait or warm start first. ``fall_back``: whether runs that all fail may be
         followed by loops on this mesh (not when the search with repeated strokes follows, nor
-        for a maximised objective's refinement).
+        for a maximised objective's refinement). ``other_barrier``: whether a refinement's re-solve
+        that fails is tried again with the other barrier (not for a growth step's gait, which the
+        search's best replaces: measured, Purcell's fixed start, 2 x 300 iterations on N = 210, 36 s).
         """
         pb, tr = self.problem, stage.transcription
         p = tr.parameters(g_c)
@@ -836,7 +860,7 @@ class Planner:
                 barriers = [(stage.solver, "refined mesh, default barrier"), (stage.refine_solver, "refined mesh")]
                 if not pb.needs_target:  # a maximised objective: the monotone barrier first (see _REFINE)
                     barriers.reverse()
-                if not stage.refine_differs:  # the user's options make the two the same
+                if not stage.refine_differs or not other_barrier:  # the user's options make the two the same
                     barriers = barriers[:1]
                 for solver, label in barriers:
                     attempts.append(stage.run(solver, label, x0, p))
@@ -931,12 +955,12 @@ class Planner:
         label = f"grown to {GROWTH:g} d of {best.label}"
         grown = self._growth.run(self._growth.solver, label, best.x, p, displacement_floor=GROWTH * d)
         if not grown.converged:
-            return [grown]
+            return [replace(grown, grown=True)]
         freed = stage.run(stage.solver, f"{label}, freed", grown.x, p)
         # no better than the best loop (e.g. that loop run twice per cycle, of the same efficiency):
         # not the answer, whose refinement would cost more for nothing (measured: Purcell's free start, 31 s against 3 s)
         gained = freed.converged and freed.objective < best.objective - _search.DISTINCT_RTOL * abs(best.objective)
-        return [replace(freed, iterations=grown.iterations + freed.iterations, solve_time=grown.solve_time + freed.solve_time, eligible=gained)]
+        return [replace(freed, iterations=grown.iterations + freed.iterations, solve_time=grown.solve_time + freed.solve_time, eligible=gained, grown=True)]
 
     def _half_stage(self) -> _Stage | None:
         """The half mesh of the search of every loop (:func:`gaitopt._search.every_loop`), built once; None for a small mesh."""
@@ -957,25 +981,27 @@ class Planner:
             self.build_time += self._coarse.build_time
         return self._coarse
 
-    def _evidence(self, runs: list[StartReport], screened: tuple[Any, ...] | None, chosen: int) -> OptimalityEvidence:
+    def _evidence(
+        self, runs: list[StartReport], screened: tuple[Any, ...] | None, chosen: int, origin: int | None = None, unverified: bool = False
+    ) -> OptimalityEvidence:
         """What the search found: the distinct converged minima on the final mesh, then coarse ones not refined.
 
         For a maximised objective: the returned run's value, then the other distinct optima
-        of the first mesh (not the one that was refined into the answer), largest first.
+        of the first mesh (not the run ``origin``, by default ``chosen``, that is the answer or was refined into it),
+        largest first; ``unverified``: the growth step's optimum, the largest, failed verification.
         """
         pb = self.problem
         straight = sum(r.label.startswith(guesses.STRAIGHT_LABEL) for r in runs)  # open strokes' straight starts
         if not pb.needs_target:
-            answer, first = runs[chosen], runs[0].intervals
-            others = sorted((r for r in runs if r.converged and r.intervals == first), key=lambda r: r.objective)
-            if answer.intervals != first and others:
-                others = others[1:]  # the best of the first mesh failed verification and became the answer, refined
+            origin = chosen if origin is None else origin
+            answer, first = runs[chosen], runs[origin].intervals
+            others = sorted((r for i, r in enumerate(runs) if r.converged and r.intervals == first and i not in (chosen, origin)), key=lambda r: r.objective)
             values = _search.distinct([answer.objective] + [r.objective for r in others], key=float)
             values = [-values[0]] + sorted((-v for v in values[1:]), reverse=True)
             searched = Search.GROWTH if self.options.search is Search.GROWTH else Search.SCREEN
             label = searched.value if screened is not None else "warm start" if any(r.label == "warm start" for r in runs) else Search.NONE.value
             tried = screened[1] if screened is not None else len(runs) - straight
-            return OptimalityEvidence(label, tried, len(values), tuple(values), quantity=pb.objective, straight=straight)
+            return OptimalityEvidence(label, tried, len(values), tuple(values), quantity=pb.objective, straight=straight, unverified=unverified)
         K = pb.cycles
         if screened is None:
             labels = {r.label for r in runs}

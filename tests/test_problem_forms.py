@@ -227,6 +227,26 @@ def test_the_growth_search_reaches_past_every_candidate_loops_optimum():
     assert grown.efficiency(FORWARD) == pytest.approx(d / np.sqrt(v.energy * grown.duration), rel=1e-3)
 
 
+def test_a_grown_gait_that_fails_verification_leaves_the_answer_to_the_searchs_best():
+    """Purcell's most efficient forward gait from its reference shape: the growth step reaches
+    0.0591, which fails verification on the base mesh (and, refined, on 94 and 210 intervals);
+    with no refinement allowed it fails at once. The answer is then the search's best, the same
+    verified gait as search="screen" gives, and the evidence says the larger optimum failed
+    (also after a save)."""
+    kw = dict(objective="efficiency", direction=FORWARD, transverse="zero", start="reference", refine=0)
+    grown = plan(models.purcell(), None, search="growth", **kw)
+    screened = plan(models.purcell(), None, search="screen", **kw)
+    assert grown.status is Status.OPTIMAL and grown.verification.passed
+    assert grown.efficiency(FORWARD) == pytest.approx(screened.efficiency(FORWARD), rel=1e-9)
+    failed = [r for r in grown.solver.runs if r.label.startswith("grown") and r.converged]
+    assert len(failed) == 1 and -failed[0].objective > 1.1 * grown.efficiency(FORWARD)
+    assert not grown.solver.runs[grown.solver.chosen].label.startswith("grown")
+    ev = grown.optimality
+    assert ev.unverified and ev.energies[1] == pytest.approx(-failed[0].objective) and ev.energies[0] < ev.energies[1]
+    assert "failed verification on every mesh" in ev.summary() and not screened.optimality.unverified
+    assert Gait.from_dict(grown.to_dict()).optimality == ev
+
+
 def test_every_loop_is_solved_on_half_the_mesh_and_each_distinct_optimum_on_the_full_mesh():
     """The efficiency's search: the loops on N/2 = 20 intervals; each distinct optimum there (0.1%)
     re-solved on N = 40 from its gait, into the same optimum (within the half mesh's
