@@ -800,18 +800,20 @@ class Planner:
                 strokes, refinements = True, 0
                 stage, count, initial_guess = first
                 continue
-            if chosen.status is not Status.VERIFICATION_FAILED or refinements >= self.options.refine:
+            defects = None  # the local errors of a gait that failed verification, to refine the mesh from
+            if chosen.status is Status.VERIFICATION_FAILED and refinements < self.options.refine:
+                failed = stage.gait(chosen, None)
+                try:
+                    defects = interval_defects(failed)  # through interrupt.call: Ctrl-C is a KeyboardInterrupt
+                except RuntimeError:  # CVODES gave up on the failed gait's intervals: no refined mesh, report its failed verification
+                    pass
+            if defects is None:
                 if chosen.status is not Status.OPTIMAL and fallback and any(a.converged and a.eligible for a in fallback):
                     retry, fallback, refinements, unverified = fallback, None, 0, True
                     stage, count, initial_guess = first
                     continue
                 break
             # the mesh proved too coarse: solve again on a refined one, from this candidate
-            failed = stage.gait(chosen, None)
-            try:
-                defects = interval_defects(failed)  # through interrupt.call: Ctrl-C is a KeyboardInterrupt
-            except RuntimeError:  # CVODES gave up on the failed gait's intervals: no refined mesh, report its failed verification
-                break
             stage.remember(chosen.attempt, g_c)  # the best warm start on this mesh
             initial_guess, count = failed, 1
             stage = self._refine(stage, defects)
@@ -823,7 +825,7 @@ class Planner:
             self._stage = stage
         report = SolverReport(
             runs=tuple(runs),
-            chosen=next(i for i, a in enumerate(reported) if a is chosen.attempt),
+            chosen=reported.index(chosen.attempt),  # by identity (_Attempt compares so)
             build_time=build_time,
             solve_time=time.perf_counter() - t0,
             refined_from=None if stage is self._base else self.discretisation.intervals,
