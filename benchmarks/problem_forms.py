@@ -259,7 +259,7 @@ def write(rows: list[dict], fig: dict, speed: dict) -> None:
         lines.append(
             f"- {name}: efficiency optimum {d['optimum']['efficiency']:.4g}, with `search=\"growth\"` "
             + (f"{d['growth']['efficiency']:.4g} (d = {d['growth']['distance']:.3g}" + (
-                "; the search's best, as the grown gait failed on every mesh: " + _best_run(d["growth"]["runs"]) + ")" if d["growth"].get("unverified") else ")")
+                "; the search's best, as the grown gait was verified on no mesh: " + _best_run(d["growth"]["runs"]) + ")" if d["growth"].get("unverified") else ")")
                if d["growth"]["status"] == "optimal" else
                f"{d['growth']['status']} (its best converged run: " + _best_run(d["growth"]["runs"]) + ")")
             + f"; the best of {len(fam)} energy-optimal gaits"

@@ -28,6 +28,14 @@ class Search(str, Enum):
 STILL_SEARCH = "still gait"  # OptimalityEvidence.search of a target at the start pose: no search (the still gait is the global minimum)
 
 
+def _flag(data: Mapping[str, Any], key: str) -> bool:
+    """``data[key]`` (default False), which must be a boolean (``"false"`` is not)."""
+    value = data.get(key, False)
+    if not isinstance(value, bool):
+        raise ValueError(f"{key} must be true or false, got {value!r}")
+    return value
+
+
 @dataclass(frozen=True)
 class OptimalityEvidence:
     """What the global search found for one gait.
@@ -65,9 +73,10 @@ class OptimalityEvidence:
         What ``energies`` holds: ``"energy"`` (the objective of a target), or the maximised
         ``"displacement"`` or ``"efficiency"``.
     unverified
-        Whether the second of ``energies`` (a maximised objective's, then the first mesh's best)
-        is the growth step's optimum (``search="growth"``), which failed verification on every
-        refined mesh, so that the search's best is the answer.
+        For a maximised objective with ``search="growth"``: whether the second of ``energies``,
+        the growth step's value on the first mesh, was verified on no mesh (it failed
+        verification, or did not converge when refined, or could not be refined), so that the
+        answer is the one of ``search="screen"``.
     """
 
     search: str
@@ -115,7 +124,7 @@ class OptimalityEvidence:
             counterparts=tuple(str(c) for c in data.get("counterparts", ())),
             quantity=str(data.get("quantity", "energy")),
             straight=int(data.get("straight", 0)),
-            unverified=bool(data.get("unverified", False)),
+            unverified=_flag(data, "unverified"),
         )
 
     def summary(self) -> str:
@@ -131,8 +140,8 @@ class OptimalityEvidence:
         energies = ", ".join(f"{e:.4g}" for e in self.energies[:4]) + (", ..." if len(self.energies) > 4 else "")
         if self.quantity != "energy":  # a maximised objective: no target, so no counterparts
             line = f"{head}: {self.local_optima} local optim{'um' if self.local_optima == 1 else 'a'} of the {self.quantity} ({energies})"
-            if self.unverified:
-                line += f"; the growth step's {self.energies[1]:.4g} failed verification on every mesh"
+            if self.unverified and len(self.energies) > 1:
+                line += f"; the growth step's {self.energies[1]:.4g} was verified on no mesh"
             return line
         line = f"{head}: {self.local_optima} local minim{'um' if self.local_optima == 1 else 'a'} ({energies})"
         if self.symmetric_agree is not None:

@@ -151,8 +151,9 @@ class SolverOptions:
         again with ``d >= 1.5 d*`` and freed, which reaches the optima of larger loops that no
         candidate loop leads to (stretching's most efficient forward gait: see
         :data:`gaitopt.planner.GROWTH`), at the cost of two more runs and often a finer mesh.
-        Should the grown gait fail verification on every refined mesh, the answer is the
-        screen's best, and its ``optimality`` says that the growth step's optimum failed.
+        Should the grown gait be verified on no mesh (it fails verification, or does not
+        converge when refined, or cannot be refined), the answer is the one of ``"screen"``
+        (refined afresh, up to ``refine`` more meshes), and its ``optimality`` says so.
     """
 
     starts: int = 4

@@ -115,7 +115,7 @@ class _Attempt:
     violation: float
     solve_time: float
     eligible: bool = True  # may be the answer (not a growth step's run that gained nothing, see Planner._grown)
-    grown: bool = False  # a growth step's run (Planner._grown): should it fail verification on every mesh, the search's best is the answer
+    grown: bool = False  # a growth step's run (Planner._grown) or its re-solve: verified on no mesh, it gives way to the search's best
 
     @property
     def converged(self) -> bool:
@@ -604,7 +604,7 @@ class Planner:
           mesh (:func:`gaitopt._search.every_loop`; a mesh below 24 intervals is not halved)
           (``"growth"`` then solves its best optimum ``d*`` again with
           ``d >= 1.5 d*`` and frees it: the optima of larger loops, :data:`GROWTH`; should that
-          gait fail verification on every refined mesh, the search's best is the answer), and the
+          gait be verified on no mesh, the answer is the search's best, refined afresh), and the
           displacement's within ``max_energy`` every candidate loop (backward ones included: two
           of Purcell's found its optimum); under a rate bound alone the displacement's starts are
           its best-ranked loops. When a screened search
@@ -713,7 +713,10 @@ class Planner:
 
         The displacement and efficiency objectives take no target (``solve()``); their
         starts are loops ranked by the objective itself, and the best converged run is the
-        answer (refined if it fails verification, never replaced by a worse local optimum).
+        answer (refined if it fails verification, never replaced by a worse local optimum;
+        but with ``search="growth"``, a grown gait that is verified on no mesh, because it fails
+        verification, does not converge when refined or cannot be refined, gives way to the
+        search's best, which is then refined afresh, up to ``refine`` more meshes).
 
         With no ``initial_guess``, the first start is the previous solution of this
         planner (warm-started from its primal and dual values) when there is one, and the
@@ -763,13 +766,15 @@ class Planner:
         refinements = 0  # of this solve (the stage may be a refined mesh of an earlier one)
         strokes = False  # the second search, with repeated strokes (see _attempts)
         first = (stage, count, initial_guess)
-        # the growth step's gait, the first mesh's best, may fail verification on every refined
-        # mesh: then the first mesh's other runs are selected from again (measured, session 17:
+        # the growth step's gait, the first mesh's best, may be verified on no mesh (it fails, its
+        # re-solve does not converge or it cannot be refined): then the first mesh's other runs are
+        # selected from again, and refined afresh (measured, session 17:
         # Purcell's fixed start, its grown 0.0591 failed on N = 94 and did not converge on 210,
         # where the search's 0.0486 verified on the base mesh)
         retry: list[_Attempt] | None = None  # the first mesh's runs but the grown ones, once they failed
         fallback: list[_Attempt] | None = None
         unverified = False  # whether the retry ran
+        origin: _Attempt | None = None  # the first mesh's run that the answer is (or was refined from)
         while True:
             # a failed re-solve on a refined mesh leaves the rest to the search with repeated strokes, when it will run
             second_search_follows = refinements > 0 and not strokes and screened is not None and self.problem.needs_target and _has_loops(self.problem)
@@ -785,11 +790,13 @@ class Planner:
                     fall_back=not (second_search_follows or maximised_refinement), other_barrier=fallback is None,
                 )
                 screened = screen if screen is not None else screened
+                if refinements > 0 and fallback is not None:  # re-solves of the grown gait: labelled so
+                    attempts = [replace(a, label=f"{a.label}, grown gait", grown=True) for a in attempts]
                 runs += [stage.report(a) for a in attempts]
                 reported += attempts
             chosen = self._select(stage, attempts, g_star)
             if refinements == 0:
-                origin = chosen.attempt  # the first mesh's run that the answer is (or was refined from)
+                origin = chosen.attempt
                 if origin.grown:
                     fallback = [a for a in attempts if not a.grown]
             if chosen.status is not Status.OPTIMAL and not strokes and screened is not None and self.problem.needs_target and _has_loops(self.problem) and (
@@ -814,7 +821,8 @@ class Planner:
                     continue
                 break
             # the mesh proved too coarse: solve again on a refined one, from this candidate
-            stage.remember(chosen.attempt, g_c)  # the best warm start on this mesh
+            if not chosen.attempt.grown:  # a grown gait may yet fail (and give way to the search's best)
+                stage.remember(chosen.attempt, g_c)  # the best warm start on this mesh
             initial_guess, count = failed, 1
             stage = self._refine(stage, defects)
             refinements += 1
@@ -830,7 +838,7 @@ class Planner:
             solve_time=time.perf_counter() - t0,
             refined_from=None if stage is self._base else self.discretisation.intervals,
         )
-        gait = stage.gait(chosen, report, self._evidence(runs, screened, report.chosen, reported.index(origin), unverified))
+        gait = stage.gait(chosen, report, self._evidence(runs, screened, report.chosen, None if origin is None else reported.index(origin), unverified))
         if throw and not gait.succeeded:
             raise PlanningError(gait.failure(), gait=gait)
         return gait
@@ -989,15 +997,20 @@ class Planner:
         """What the search found: the distinct converged minima on the final mesh, then coarse ones not refined.
 
         For a maximised objective: the returned run's value, then the other distinct optima
-        of the first mesh (not the run ``origin``, by default ``chosen``, that is the answer or was refined into it),
-        largest first; ``unverified``: the growth step's optimum, the largest, failed verification.
+        of the first mesh (not the run ``origin``, by default ``chosen``, that is the answer or was
+        refined into it, nor others of its value within ``DISTINCT_RTOL``), largest first;
+        ``unverified``: the growth step's optimum, the largest, was verified on no mesh.
         """
         pb = self.problem
         straight = sum(r.label.startswith(guesses.STRAIGHT_LABEL) for r in runs)  # open strokes' straight starts
         if not pb.needs_target:
             origin = chosen if origin is None else origin
-            answer, first = runs[chosen], runs[origin].intervals
-            others = sorted((r for i, r in enumerate(runs) if r.converged and r.intervals == first and i not in (chosen, origin)), key=lambda r: r.objective)
+            answer, first, at_origin = runs[chosen], runs[origin].intervals, runs[origin].objective
+            others = sorted(
+                (r for i, r in enumerate(runs) if r.converged and r.intervals == first and i not in (chosen, origin)
+                 and abs(r.objective - at_origin) > _search.DISTINCT_RTOL * abs(at_origin)),
+                key=lambda r: r.objective,
+            )
             values = _search.distinct([answer.objective] + [r.objective for r in others], key=float)
             values = [-values[0]] + sorted((-v for v in values[1:]), reverse=True)
             searched = Search.GROWTH if self.options.search is Search.GROWTH else Search.SCREEN

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import gaitopt
-from gaitopt import _guesses as guesses, _search, se2
+from gaitopt import _guesses as guesses, _search, errors, se2
 from gaitopt.gait import Gait
 from gaitopt.problem import make_problem
 from gaitopt.verification import verify
@@ -180,6 +180,41 @@ def test_a_coarse_minimum_re_solved_on_the_full_mesh_is_counted_once():
     runs[0] = StartReport("a (screened)", 40, "Maximum_Iterations_Exceeded", 300, 1.5, 1e-3, False)  # its re-solve failed
     ev = planner._evidence(runs, (found, 16), 1)
     assert ev.energies == (1.33, 1.00, 2.00) and ev.coarse == 2  # "a" stays a coarse minimum
+
+
+def test_a_maximised_objectives_evidence_leaves_out_the_run_its_answer_was_refined_from():
+    """The efficiency's evidence: the answer's value, then the first mesh's other optima, largest
+    first, without the run refined into the answer nor a run of that run's value (the same
+    optimum, 5e-5 apart); after a grown gait that was verified on no mesh, its value is second,
+    and the summary names it (stretching's fixed start with search="growth", session 18)."""
+    from gaitopt.gait import StartReport
+
+    planner = gaitopt.Planner(gaitopt.models.stretching(), objective="efficiency", direction=(1, 0, 0), transverse="zero")
+    ok = "Solve_Succeeded"
+    runs = [
+        StartReport("a (half mesh)", 40, ok, 30, -0.117805, 0.0, True),
+        StartReport("b (half mesh)", 40, ok, 30, -0.117812, 0.0, True),  # the run refined into the answer
+        StartReport("c (half mesh)", 40, ok, 30, -0.0994, 0.0, True),
+        StartReport("grown to 1.5 d of b, freed", 40, ok, 90, -0.1350, 0.0, True),
+        StartReport("refined mesh, grown gait", 90, ok, 71, -0.1505, 0.0, True),
+        StartReport("refined mesh", 88, ok, 62, -0.11810, 0.0, True),
+        StartReport("refined mesh", 112, ok, 157, -0.11815, 0.0, True),
+    ]
+    ev = planner._evidence(runs, ([], 11), 6, 1, unverified=True)
+    assert ev.energies == pytest.approx((0.11815, 0.1350, 0.0994)) and ev.local_optima == 3 and ev.unverified
+    assert ev.summary().endswith("the growth step's 0.135 was verified on no mesh")
+    ev = planner._evidence(runs[:3], ([], 11), 1)  # the answer on the first mesh: its duplicate is the same optimum
+    assert ev.energies == pytest.approx((0.117812, 0.0994)) and not ev.unverified
+    assert "verified on no mesh" not in ev.summary()
+
+
+def test_an_evidence_record_with_a_malformed_flag_is_refused(saved):
+    """A gait file's optimality record: "unverified" must be a boolean (the string "false" is not
+    False); a record without it (older files) loads as False."""
+    record = {k: v for k, v in saved["optimality"].items() if k != "unverified"}
+    assert Gait.from_dict({**saved, "optimality": record}).optimality.unverified is False
+    with pytest.raises(errors.InputError, match="gait key 'optimality' is malformed: .*unverified must be true or false, got 'false'"):
+        Gait.from_dict({**saved, "optimality": {**record, "unverified": "false"}})
 
 
 @pytest.mark.parametrize("name, options", [

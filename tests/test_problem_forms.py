@@ -227,24 +227,40 @@ def test_the_growth_search_reaches_past_every_candidate_loops_optimum():
     assert grown.efficiency(FORWARD) == pytest.approx(d / np.sqrt(v.energy * grown.duration), rel=1e-3)
 
 
-def test_a_grown_gait_that_fails_verification_leaves_the_answer_to_the_searchs_best():
+def test_a_grown_gait_verified_on_no_mesh_leaves_the_answer_to_the_searchs_best(monkeypatch):
     """Purcell's most efficient forward gait from its reference shape: the growth step reaches
-    0.0591, which fails verification on the base mesh (and, refined, on 94 and 210 intervals);
-    with no refinement allowed it fails at once. The answer is then the search's best, the same
-    verified gait as search="screen" gives, and the evidence says the larger optimum failed
-    (also after a save)."""
-    kw = dict(objective="efficiency", direction=FORWARD, transverse="zero", start="reference", refine=0)
+    0.0591, which fails verification on the base mesh and, re-solved with one barrier on the
+    refined mesh (94 intervals, with refine=1), fails again (and on 210 it would not converge).
+    The answer is then the search's best, the same verified gait as search="screen" gives, with
+    the same other optima; the evidence adds the grown one and says it was verified on no mesh
+    (also after a save). So it is when the grown gait cannot be refined (CVODES gives up)."""
+    kw = dict(objective="efficiency", direction=FORWARD, transverse="zero", start="reference", refine=1)
     grown = plan(models.purcell(), None, search="growth", **kw)
     screened = plan(models.purcell(), None, search="screen", **kw)
+    assert screened.solver.refined_from is None and grown.solver.refined_from is None
     assert grown.status is Status.OPTIMAL and grown.verification.passed
     assert grown.efficiency(FORWARD) == pytest.approx(screened.efficiency(FORWARD), rel=1e-9)
-    failed = [r for r in grown.solver.runs if r.label.startswith("grown") and r.converged]
-    assert len(failed) == 1 and -failed[0].objective > 1.1 * grown.efficiency(FORWARD)
-    assert not grown.solver.runs[grown.solver.chosen].label.startswith("grown")
+    answer = grown.solver.runs[grown.solver.chosen]
+    assert answer.objective == pytest.approx(screened.solver.runs[screened.solver.chosen].objective, rel=1e-9)
+    extra = grown.solver.runs[len(screened.solver.runs):]  # the grown gait's runs: on the base mesh, then one re-solve
+    assert len(extra) == 2 and extra[0].label.startswith("grown") and extra[0].intervals == 40
+    assert extra[1].label == "refined mesh, grown gait" and extra[1].intervals > 40 and extra[1].converged
+    assert -extra[0].objective > 1.1 * grown.efficiency(FORWARD)
     ev = grown.optimality
-    assert ev.unverified and ev.energies[1] == pytest.approx(-failed[0].objective) and ev.energies[0] < ev.energies[1]
-    assert "failed verification on every mesh" in ev.summary() and not screened.optimality.unverified
-    assert Gait.from_dict(grown.to_dict()).optimality == ev
+    assert ev.unverified and not screened.optimality.unverified
+    assert ev.energies[0] == pytest.approx(-answer.objective) and ev.energies[1] == pytest.approx(-extra[0].objective)
+    assert ev.energies[:1] + ev.energies[2:] == pytest.approx(screened.optimality.energies)
+    assert ev.local_optima == screened.optimality.local_optima + 1
+    assert f"the growth step's {ev.energies[1]:.4g} was verified on no mesh" in ev.summary()
+    assert Gait.from_dict(json.loads(json.dumps(grown.to_dict()))).optimality == ev
+
+    def no_defects(gait):
+        raise RuntimeError("CVODES gave up")
+
+    monkeypatch.setattr("gaitopt.planner.interval_defects", no_defects)
+    stuck = plan(models.purcell(), None, search="growth", **kw)
+    assert stuck.status is Status.OPTIMAL and stuck.efficiency(FORWARD) == pytest.approx(screened.efficiency(FORWARD), rel=1e-9)
+    assert stuck.optimality.unverified and all(r.intervals <= 40 for r in stuck.solver.runs)
 
 
 def test_every_loop_is_solved_on_half_the_mesh_and_each_distinct_optimum_on_the_full_mesh():
