@@ -571,7 +571,9 @@ def sweep(
         everything written so far stays).
     symmetric
         After the grid, run :func:`symmetry_pass`: cells related by symmetry are re-solved
-        until they agree, and the rows in ``out`` are replaced by the cheapest results.
+        until they agree, and the rows in ``out`` are replaced by the cheapest results. Its
+        fresh solves search globally even where the sweep's options say ``search="none"``
+        (they use ``"screen"`` then); ``symmetric=False`` keeps every cell as the grid left it.
     """
     spec = spec if isinstance(spec, SweepSpec) else load_sweep(spec)
     if executor is None and workers is not None:
@@ -679,7 +681,8 @@ def symmetry_pass(spec: SweepSpec, out: str | Path) -> dict[str, int]:
     the problem (:func:`gaitopt._guesses.symmetries`: mirror images ``D g``) and by time
     reversal (``g^-1``), all of which have the same optimal energy. In every orbit whose
     energies differ by more than :data:`SYMMETRY_RTOL` (or where some cell failed), the
-    cheapest cell's target is solved afresh (the planner's global search), its gait is
+    cheapest cell's target is solved afresh by the planner's global search (``"screen"``
+    where the sweep's options say ``search="none"``: the pass looks for the cheapest gait), its gait is
     mapped onto every other cell of the orbit (:func:`gaitopt._search.mirrored_gait`,
     :func:`gaitopt._search.reversed_gait`) and each is re-solved from it; then, in waves,
     the grid neighbours of every improved cell are re-solved warm-started from its gait.
