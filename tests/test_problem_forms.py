@@ -228,12 +228,27 @@ def test_the_growth_search_reaches_past_every_candidate_loops_optimum():
 
 
 def test_a_grown_gait_verified_on_no_mesh_leaves_the_answer_to_the_searchs_best(monkeypatch):
-    """Purcell's most efficient forward gait from its reference shape: the growth step reaches
-    0.0591, which fails verification on the base mesh and, re-solved with one barrier on the
-    refined mesh (94 intervals, with refine=1), fails again (and on 210 it would not converge).
-    The answer is then the search's best, the same verified gait as search="screen" gives, with
-    the same other optima; the evidence adds the grown one and says it was verified on no mesh
-    (also after a save). So it is when the grown gait cannot be refined (CVODES gives up)."""
+    """Purcell's most efficient forward gait from its reference shape, with every grown gait's
+    verification failed (forced): which optimum the growth step reaches, and whether it verifies,
+    depends on the machine's rounding (0.0591, failing on 40 and 94 intervals, on one machine;
+    0.0495, verified on 91, on another). The grown gait fails on the base mesh and, re-solved with
+    one barrier on the refined mesh (with refine=1), fails again. The answer is then the search's
+    best, the same verified gait as search="screen" gives, with the same other optima; the
+    evidence adds the grown one and says it was verified on no mesh (also after a save). So it
+    is when the grown gait cannot be refined (CVODES gives up)."""
+    from dataclasses import replace
+
+    from gaitopt import planner as planner_module
+
+    candidate = planner_module._Stage.candidate
+
+    def grown_fails(stage, a, g_star):
+        c = candidate(stage, a, g_star)
+        if not (a.grown and a.converged):
+            return c
+        return replace(c, verification=replace(c.verification, passed=False), status=Status.VERIFICATION_FAILED)
+
+    monkeypatch.setattr(planner_module._Stage, "candidate", grown_fails)
     kw = dict(objective="efficiency", direction=FORWARD, transverse="zero", start="reference", refine=1)
     grown = plan(models.purcell(), None, search="growth", **kw)
     screened = plan(models.purcell(), None, search="screen", **kw)
@@ -245,7 +260,7 @@ def test_a_grown_gait_verified_on_no_mesh_leaves_the_answer_to_the_searchs_best(
     extra = grown.solver.runs[len(screened.solver.runs):]  # the grown gait's runs: on the base mesh, then one re-solve
     assert len(extra) == 2 and extra[0].label.startswith("grown") and extra[0].intervals == 40
     assert extra[1].label == "refined mesh, grown gait" and extra[1].intervals > 40 and extra[1].converged
-    assert -extra[0].objective > 1.1 * grown.efficiency(FORWARD)
+    assert -extra[0].objective > grown.efficiency(FORWARD)  # the grown gait was the best, until it failed
     ev = grown.optimality
     assert ev.unverified and not screened.optimality.unverified
     assert ev.energies[0] == pytest.approx(-answer.objective) and ev.energies[1] == pytest.approx(-extra[0].objective)
