@@ -302,7 +302,8 @@ def objective_loops(pb: PlanningProblem, s0: np.ndarray, count: int) -> list[Loo
     """The ``count`` best loops for the target-free objectives, ranked by the objective itself.
 
     Every candidate loop (:func:`candidate_loops`) is tried at the largest radius and, for
-    the efficiency (whose optimum may be a loop of any size), at half of it; a loop whose
+    the efficiency (whose optimum may be a loop of any size), at half of it (labelled
+    ``", half size"``, so that a solver report names the two apart); a loop whose
     rates exceed a rate bound is shrunk until it respects it, and for the displacement
     objective the unshrunk loop follows it as another start (it has found better optima).
     Scores: the displacement ``d`` along the direction (``|(x, y)|`` without one) of the
@@ -341,6 +342,8 @@ def objective_loops(pb: PlanningProblem, s0: np.ndarray, count: int) -> list[Loo
     for k, base in enumerate(candidate_loops(pb, s0, aim / np.linalg.norm(aim))):
         for radius in radii:
             loop = base.scaled(radius)
+            if radius != radii[0]:  # the efficiency's smaller start: named apart from the same loop at full size
+                loop = replace(loop, label=f"{base.label}, half size")
             versions = [loop]
             if bounded.any():
                 peak = np.max(np.abs(loop.rate(phi))[:, bounded] * (2 * np.pi / pb.nominal_duration) / pb.max_rate[bounded])

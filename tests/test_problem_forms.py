@@ -383,6 +383,21 @@ def test_efficiency_starts_move_forward_a_backward_loop_by_its_reversal(name):
             assert len(guesses._without_mirror_images(pb, s0, kept + [reversal])) == len(kept), loop.label  # it, or its mirror image, is a start
 
 
+def test_the_efficiencys_loops_at_half_size_are_named_apart_from_the_full_size_ones():
+    """The efficiency tries every loop at two radii: every start has its own label, the smaller one's ending in ', half size'."""
+    from gaitopt import _guesses as guesses
+
+    pb = make_problem(models.stretching(), objective="efficiency", direction=FORWARD, transverse="zero")
+    kept = guesses.objective_loops(pb, pb.nominal_start, 1000)
+    labels = [lp.label for lp in kept]
+    assert len(set(labels)) == len(labels)
+    half = [lp for lp in kept if lp.label.endswith(", half size")]
+    full = [lp for lp in kept if not lp.label.endswith(", half size")]
+    assert half and full and {lp.radius for lp in half} == {0.5 * max(lp.radius for lp in full)}
+    displacement = make_problem(models.stretching(), objective="displacement", direction=FORWARD, max_rate=2.0)
+    assert not any(", half size" in lp.label for lp in guesses.objective_loops(displacement, pb.nominal_start, 1000))  # one radius
+
+
 def test_mirror_images_of_loops_are_dropped_only_where_the_objective_is_symmetric():
     """A loop's mirror image ends in the mirrored gait: a repeated start only if the mirror keeps the objective."""
     from gaitopt import _guesses as guesses
