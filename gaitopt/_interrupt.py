@@ -8,6 +8,13 @@ runs a CasADi function so that an interrupt during it is raised again afterwards
 
 It works by replacing Python's default SIGINT handler (in the main thread only, and only
 if it is still the default) with one that behaves the same and also sets a flag.
+
+CasADi also swallows a ``KeyboardInterrupt`` raised while it converts a NumPy argument
+(SWIG's ``DM_from_array``), and then carries on as if nothing had happened. Within
+:func:`sticky` (a CLI command, which ends on any Ctrl-C) the next :func:`call` raises it:
+measured, ``gaitopt sweep`` interrupted within 0.15 s of writing a chunk finished with exit
+code 0 in 1 of 40 tries. Elsewhere each :func:`call` starts afresh, so that an interrupt
+already raised in a notebook is not raised again by its next plan.
 """
 
 from __future__ import annotations
@@ -19,6 +26,7 @@ import threading
 from typing import Any, Callable, Iterator
 
 _INTERRUPTED = threading.Event()
+_STICKY = False  # within sticky(): a flag set before a call() is an interrupt still to raise
 
 
 def _handler(signum: int, frame: Any) -> None:
@@ -41,6 +49,19 @@ def install() -> None:
         signal.signal(signal.SIGINT, _handler)
 
 
+@contextlib.contextmanager
+def sticky() -> Iterator[None]:
+    """Within the block (a CLI command), an interrupt that CasADi swallowed outside a solve is
+    raised by the next :func:`call`; the flag is cleared on entry (an earlier, handled one)."""
+    global _STICKY
+    saved, _STICKY = _STICKY, True
+    _INTERRUPTED.clear()
+    try:
+        yield
+    finally:
+        _STICKY = saved
+
+
 def call(fn: Callable[..., Any], *args: Any, **kwargs: Any) -> Any:
     """``fn(*args, **kwargs)``, raising ``KeyboardInterrupt`` afterwards if SIGINT arrived during it.
 
@@ -54,9 +75,14 @@ def call(fn: Callable[..., Any], *args: Any, **kwargs: Any) -> Any:
     Raises
     ------
     KeyboardInterrupt
-        Ctrl-C (SIGINT) arrived while ``fn`` ran, even if CasADi swallowed it.
+        Ctrl-C (SIGINT) arrived while ``fn`` ran, even if CasADi swallowed it; within
+        :func:`sticky`, also when it arrived before and CasADi swallowed it then (``fn``
+        is not run).
     """
     install()
+    if _STICKY and _INTERRUPTED.is_set():  # swallowed outside a solve (e.g. while CasADi converted an argument)
+        _INTERRUPTED.clear()
+        raise KeyboardInterrupt
     _INTERRUPTED.clear()
     try:
         out = fn(*args, **kwargs)

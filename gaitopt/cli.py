@@ -580,7 +580,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     interrupt.install()  # SIGINT sets a flag too, so that an interrupt CasADi converted is still one
     try:
-        with interrupt.quiet_interrupt_warnings():
+        with interrupt.sticky(), interrupt.quiet_interrupt_warnings():  # or swallowed
             try:
                 return int(args.func(args))
             except Exception:

@@ -166,6 +166,36 @@ def test_ctrl_c_stops_a_plan_whose_starts_run_in_threads(tmp_path):
     assert "Traceback" not in err and "KeyboardInterrupt" not in err and not out.exists()
 
 
+def test_an_interrupt_casadi_swallows_outside_a_solve_is_raised_by_the_next_solve_of_a_cli_command():
+    """CasADi swallows a KeyboardInterrupt raised while it converts a NumPy argument (SWIG's
+    DM_from_array) and carries on: a sweep interrupted there finished with exit code 0. Within a
+    CLI command (interrupt.sticky) the next solve raises it instead, without running; outside
+    one, each solve starts afresh (a notebook's handled interrupt is not raised again)."""
+    from gaitopt import _interrupt as interrupt
+
+    def swallowed():  # what CasADi's argument conversion does with Ctrl-C
+        try:
+            interrupt._handler(signal.SIGINT, None)
+        except KeyboardInterrupt:
+            pass
+
+    ran = []
+    with interrupt.sticky():
+        swallowed()
+        assert interrupt.interrupted()
+        with pytest.raises(KeyboardInterrupt):
+            interrupt.call(ran.append, 1)
+        assert not interrupt.interrupted()
+        interrupt.call(ran.append, 2)  # raised once: the next solve runs
+    swallowed()
+    interrupt.call(ran.append, 3)  # a library caller
+    assert ran == [2, 3] and not interrupt.interrupted()
+    swallowed()
+    with interrupt.sticky():  # an interrupt from before the command is not this command's
+        interrupt.call(ran.append, 4)
+    assert ran == [2, 3, 4]
+
+
 # slow for the default suite's time (10.5 s each); test_ctrl_c_stops_a_plan_exits_130_and_writes_nothing is in it
 @pytest.mark.slow
 @pytest.mark.parametrize("workers", [1, 2])
