@@ -13,7 +13,8 @@ CasADi also swallows a ``KeyboardInterrupt`` raised while it converts a NumPy ar
 (SWIG's ``DM_from_array``), and then carries on as if nothing had happened. Within
 :func:`sticky` (a CLI command, which ends on any Ctrl-C) the next :func:`call` raises it:
 measured, ``gaitopt sweep`` interrupted within 0.15 s of writing a chunk finished with exit
-code 0 in 1 of 40 tries. Elsewhere each :func:`call` starts afresh, so that an interrupt
+code 0 in 1 of 40 tries (one swallowed after the command's last solve lets it finish, its
+results complete). Elsewhere each :func:`call` starts afresh, so that an interrupt
 already raised in a notebook is not raised again by its next plan.
 """
 
