@@ -870,7 +870,7 @@ class Planner:
                 barriers = [(stage.solver, "refined mesh, default barrier"), (stage.refine_solver, "refined mesh")]
                 if not pb.needs_target:  # a maximised objective: the monotone barrier first (see _REFINE)
                     barriers.reverse()
-                if not stage.refine_differs or not other_barrier:  # the user's options make the two the same
+                if not stage.refine_differs or not other_barrier:  # the user's options make the two the same, or a grown gait (see above)
                     barriers = barriers[:1]
                 for solver, label in barriers:
                     attempts.append(stage.run(solver, label, x0, p))
