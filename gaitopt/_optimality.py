@@ -57,10 +57,11 @@ class OptimalityEvidence:
         then those of the coarse screen not refined (marked by ``coarse``). For a maximised
         objective (``quantity`` ``"displacement"`` or ``"efficiency"``), its values per cycle
         instead: the returned gait's first, then the other optima of the first mesh, largest
-        first. These are the NLP's objective values: where the null effort is regularised, the
+        first, then those of half the mesh that were not re-solved (marked by ``coarse``). These are the NLP's objective values: where the null effort is regularised, the
         efficiency's includes that term (:mod:`gaitopt.problem`), below ``Gait.efficiency()``.
     coarse
-        How many of ``energies`` (the last ones) are coarse-mesh energies only.
+        How many of ``energies`` (the last ones) are coarse-mesh (for a maximised objective,
+        half-mesh) values only.
     symmetric_agree
         Whether the symmetric counterparts of the target (mirror images, the inverse),
         solved by the same search and mapped back, reached the same energy within 0.1%;
@@ -142,6 +143,8 @@ class OptimalityEvidence:
             line = f"{head}: {self.local_optima} local optim{'um' if self.local_optima == 1 else 'a'} of the {self.quantity} ({energies})"
             if self.unverified and len(self.energies) > 1:
                 line += f"; the growth step's {self.energies[1]:.4g} was verified on no mesh"
+            if self.coarse:
+                line += f"; the last {self.coarse} on half the mesh only"
             return line
         line = f"{head}: {self.local_optima} local minim{'um' if self.local_optima == 1 else 'a'} ({energies})"
         if self.symmetric_agree is not None:

@@ -118,7 +118,9 @@ REFINE_WITHIN = 0.10  # coarse optima more than 10% above the best are not refin
 
 @dataclass(frozen=True)
 class Screened:
-    """One local minimum found by the coarse screen: its loop, objective (all cycles) and gait."""
+    """One local minimum found by the coarse screen: its loop, objective (all cycles) and gait;
+    or one optimum of the half mesh that was not re-solved (:func:`every_loop`), its objective
+    the NLP's, per cycle."""
 
     label: str
     objective: float
@@ -173,11 +175,14 @@ def half_discretisation(discretisation: "Discretisation") -> "Discretisation | N
     return Discretisation(intervals=discretisation.intervals // 2, degree=discretisation.degree, scheme=discretisation.scheme)
 
 
-def every_loop(half: "_Stage", full: "_Stage", loops: list[guesses.Loop], g_c: np.ndarray) -> list["_Attempt"]:
+def every_loop(
+    half: "_Stage", full: "_Stage", loops: list[guesses.Loop], g_c: np.ndarray
+) -> tuple[list["_Attempt"], list[Screened]]:
     """The global search of a target-free objective that solves every candidate loop: each loop
     on ``half`` (:func:`half_discretisation`), then each distinct optimum found there (objectives
-    closer than :data:`DISTINCT_RTOL` are one) on ``full``, from that gait, by the monotone
-    barrier of a refined mesh; when none of those converges, every loop on ``full``.
+    closer than :data:`DISTINCT_RTOL` are one) within :data:`REFINE_WITHIN` of the best on
+    ``full``, from that gait, by the monotone barrier of a refined mesh; when none of those
+    converges, every loop on ``full``.
 
     An IPOPT iteration on half the mesh costs about 60% as much, and the loops' runs there
     took fewer iterations: measured (session 16) on the most efficient forward gaits,
@@ -186,6 +191,13 @@ def every_loop(half: "_Stage", full: "_Stage", loops: list[guesses.Loop], g_c: n
     9.75 s and 9.84 s against 12.6 s and 13.1 s in session 15's run, on a machine whose main
     problem took 43% longer; the answers as good or better but telescopic's free start (0.0764,
     -0.03%): stretching's free start 0.1240 against 0.1228, growing's 0.8321 against 0.8310.
+
+    The optima more than :data:`REFINE_WITHIN` below the best on the half mesh are not
+    re-solved (as the screen's, :func:`to_refine`). Measured (session 20, the 18 efficiency
+    plans of ``benchmarks/problem_forms.py`` but growth): every answer came from a half-mesh
+    optimum within 1% of the best, or was reached from one as well (within 0.03%), while the
+    half mesh moved an optimum by up to 11% (telescopic's free start: 0.0688 to 0.0764, the
+    best); stretching's fixed start re-solved 9 optima, 7 of them 15-23% below the best.
 
     Parameters
     ----------
@@ -200,18 +212,22 @@ def every_loop(half: "_Stage", full: "_Stage", loops: list[guesses.Loop], g_c: n
 
     Returns
     -------
-    list
-        The runs on ``full``, in the order of their optima on the half mesh, best first.
+    tuple
+        The runs on ``full``, in the order of their optima on the half mesh, best first; and
+        the half mesh's distinct optima that were not re-solved (their objectives per cycle,
+        best first), for the optimality evidence.
     """
     s0 = half.problem.nominal_start
     found = half.run_all([(loop.label, half.guess_from_loop(loop, s0)) for loop in loops], half.transcription.parameters(g_c))
     optima = distinct(sorted((a for a in found if a.converged), key=lambda a: a.objective), key=lambda a: a.objective)
+    near = [a for a in optima if a.objective - optima[0].objective <= REFINE_WITHIN * abs(optima[0].objective)]
+    skipped = [Screened(a.label, a.objective, half.sketch(a)) for a in optima[len(near):]]
     solver = full.refine_solver if full.refine_differs else full.solver
     p = full.transcription.parameters(g_c)
-    attempts = [full.run(solver, f"{a.label} (half mesh)", full.guess_from_gait(half.sketch(a)), p) for a in optima]
+    attempts = [full.run(solver, f"{a.label} (half mesh)", full.guess_from_gait(half.sketch(a)), p) for a in near]
     if not any(a.converged for a in attempts):
         attempts += full.run_all([(loop.label, full.guess_from_loop(loop, s0)) for loop in loops], p)
-    return attempts
+    return attempts, skipped
 
 
 def screen(coarse: "_Stage", g_c: np.ndarray, target: np.ndarray, strokes: bool = False) -> tuple[list[Screened], int]:

@@ -937,7 +937,9 @@ class Planner:
                 screen = ([], len(loops))
             half = self._half_stage() if screen is not None else None
             if half is not None:  # every loop on half the mesh first (see _search)
-                attempts += _search.every_loop(half, stage, loops, g_c)
+                re_solved, skipped = _search.every_loop(half, stage, loops, g_c)
+                attempts += re_solved
+                screen = (skipped, len(loops))  # the optima not re-solved count in the evidence
             else:
                 attempts += stage.run_all([(loop.label, stage.guess_from_loop(loop, s0)) for loop in loops], p)
             if screen is not None and self.options.search is Search.GROWTH and stage is self._base:
@@ -998,7 +1000,8 @@ class Planner:
 
         For a maximised objective: the returned run's value, then the other distinct optima
         of the first mesh (not the run ``origin``, by default ``chosen``, that is the answer or was
-        refined into it, nor others of its value within ``DISTINCT_RTOL``), largest first;
+        refined into it, nor others of its value within ``DISTINCT_RTOL``), largest first, then
+        those of the half mesh that were not re-solved (``screened[0]``, marked ``coarse``);
         ``unverified``: the growth step's optimum, the largest, was verified on no mesh.
         """
         pb = self.problem
@@ -1012,11 +1015,16 @@ class Planner:
                 key=lambda r: r.objective,
             )
             values = _search.distinct([answer.objective] + [r.objective for r in others], key=float)
-            values = [-values[0]] + sorted((-v for v in values[1:]), reverse=True)
+            # the half mesh's optima that were not re-solved (_search.every_loop), unless one is an optimum found above
+            coarse = [f.objective for f in (screened[0] if screened is not None else [])
+                      if all(abs(f.objective - v) > _search.DISTINCT_RTOL * abs(v) for v in values)]
+            values = [-values[0]] + sorted((-v for v in values[1:]), reverse=True) + sorted((-v for v in coarse), reverse=True)
             searched = Search.GROWTH if self.options.search is Search.GROWTH else Search.SCREEN
             label = searched.value if screened is not None else "warm start" if any(r.label == "warm start" for r in runs) else Search.NONE.value
             tried = screened[1] if screened is not None else len(runs) - straight
-            return OptimalityEvidence(label, tried, len(values), tuple(values), quantity=pb.objective, straight=straight, unverified=unverified)
+            return OptimalityEvidence(
+                label, tried, len(values), tuple(values), coarse=len(coarse), quantity=pb.objective, straight=straight, unverified=unverified
+            )
         K = pb.cycles
         if screened is None:
             labels = {r.label for r in runs}

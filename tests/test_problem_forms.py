@@ -280,9 +280,9 @@ def test_a_grown_gait_verified_on_no_mesh_leaves_the_answer_to_the_searchs_best(
 
 def test_every_loop_is_solved_on_half_the_mesh_and_each_distinct_optimum_on_the_full_mesh():
     """The efficiency's search: the loops on N/2 = 20 intervals; each distinct optimum there (0.1%)
-    re-solved on N = 40 from its gait, into the same optimum (within the half mesh's
-    discretisation error, here < 3%); the answer the best of them. A mesh below 24 intervals
-    is not halved."""
+    within 10% of the best re-solved on N = 40 from its gait, into the same optimum (within the half
+    mesh's discretisation error, here < 3%); the answer the best of them; the optima further below
+    reported as half-mesh values. A mesh below 24 intervals is not halved."""
     from gaitopt import _guesses as guesses, _search
 
     planner = Planner(models.sliding(), objective="efficiency", direction=FORWARD, transverse="zero")
@@ -292,13 +292,18 @@ def test_every_loop_is_solved_on_half_the_mesh_and_each_distinct_optimum_on_the_
     loops = guesses.objective_loops(pb, pb.nominal_start, _search.ALL_LOOPS)
     on_half = [a for a in half.run_all([(lp.label, half.guess_from_loop(lp, pb.nominal_start)) for lp in loops], half.transcription.parameters(np.zeros(3))) if a.converged]
     optima = _search.distinct(sorted(on_half, key=lambda a: a.objective), key=lambda a: a.objective)
-    runs = _search.every_loop(half, full, loops, np.zeros(3))
-    assert len(loops) >= 4 and 1 <= len(optima) < len(loops) and len(runs) == len(optima)
-    for coarse, fine in zip(optima, runs):
+    runs, skipped = _search.every_loop(half, full, loops, np.zeros(3))
+    near = [a for a in optima if a.objective <= optima[0].objective * (1 - _search.REFINE_WITHIN)]  # efficiencies > 0: f < 0
+    assert len(loops) >= 4 and 1 <= len(optima) < len(loops) and len(runs) == len(near) and skipped  # sliding's free start: one 10.6% below
+    for coarse, fine in zip(near, runs):
         assert fine.converged and fine.label == f"{coarse.label} (half mesh)"
         assert fine.objective == pytest.approx(coarse.objective, rel=0.03)
+    assert [f.objective for f in skipped] == [a.objective for a in optima[len(near):]]
     gait = planner.solve()
     assert gait.status is Status.OPTIMAL and gait.optimality.candidates == len(loops)
+    ev = gait.optimality
+    assert ev.coarse == len(skipped) and ev.energies[-ev.coarse:] == tuple(-f.objective for f in skipped)
+    assert "on half the mesh only" in ev.summary()
     assert gait.optimality.energies[0] == pytest.approx(-min(r.objective for r in runs), rel=5e-3)  # the best, refined (N = 40 -> 65)
     small = Planner(models.sliding(), objective="efficiency", direction=FORWARD, transverse="zero", intervals=16)
     assert small._half_stage() is None
