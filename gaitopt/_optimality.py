@@ -19,7 +19,7 @@ from typing import Any, Mapping
 class Search(str, Enum):
     """The planner's global search (``Planner(search=...)``)."""
 
-    SCREEN = "screen"  # every candidate loop on a coarse mesh, the best few refined (default); the efficiency, the displacement within max_energy: every loop on half the mesh, each distinct optimum on the full mesh
+    SCREEN = "screen"  # every candidate loop on a coarse mesh, the best few refined (default); the efficiency, the displacement within max_energy: every loop on half the mesh, each distinct optimum within 10% of the best on the full mesh
     SYMMETRIC = "symmetric"  # the screen, plus the symmetric counterparts of the target, mapped back (as SCREEN without a target)
     NONE = "none"  # the ``starts`` best-ranked loops on the full mesh only
     GROWTH = "growth"  # the efficiency with a direction: SCREEN's search, then its best optimum grown (d >= 1.5 d*) and freed

@@ -14,8 +14,8 @@ IPOPT finds local minima, and different initial loops end in gaits of different 
 * **Half the mesh.** The target-free objectives whose optima are loops of any size (the
   efficiency, the displacement within an energy budget) ride the bounds with kinks that 12
   intervals do not resolve, so the coarse energies cannot rank their optima; every candidate
-  loop is solved on half the planner's mesh instead, and every distinct optimum found there is
-  re-solved on the full mesh (:func:`every_loop`).
+  loop is solved on half the planner's mesh instead, and every distinct optimum found there
+  within :data:`REFINE_WITHIN` of the best is re-solved on the full mesh (:func:`every_loop`).
 """
 
 from __future__ import annotations

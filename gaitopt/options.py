@@ -143,7 +143,7 @@ class SolverOptions:
         counterparts, solved and mapped back; ``"none"`` solves the ``starts`` best-ranked loops only.
         The target-free objectives have no counterparts: for ``objective="efficiency"`` both
         searches solve every distinct candidate loop that moves along the direction on half the
-        mesh, and each distinct optimum found there again on the full mesh (its optimum is a loop
+        mesh, and each distinct optimum found there within 10% of the best again on the full mesh (its optimum is a loop
         of any size, which neither the ranking nor the coarse mesh foresees), so does the
         displacement within ``max_energy`` (every candidate loop), and the displacement under a
         rate bound alone solves its ``starts`` best-ranked loops. ``"growth"`` (the efficiency

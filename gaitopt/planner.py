@@ -600,8 +600,8 @@ class Planner:
           ``optimality`` says whether they agreed), ``"none"`` (the former default) or, for the
           efficiency with a ``direction``, ``"growth"``. The efficiency objective's search (any
           but ``"none"``) solves every distinct candidate loop that moves along the direction
-          instead, on half the mesh, and each distinct optimum found there again on the full
-          mesh (:func:`gaitopt._search.every_loop`; a mesh below 24 intervals is not halved)
+          instead, on half the mesh, and each distinct optimum found there within 10% of the best
+          again on the full mesh (:func:`gaitopt._search.every_loop`; a mesh below 24 intervals is not halved)
           (``"growth"`` then solves its best optimum ``d*`` again with
           ``d >= 1.5 d*`` and frees it: the optima of larger loops, :data:`GROWTH`; should that
           gait be verified on no mesh, the answer is the search's best, refined afresh), and the
