@@ -31,8 +31,9 @@ besides the collocation residuals, and come last.
 Bounds are imposed on the Bernstein coefficients of each interval's polynomials, which
 by the convex-hull property bounds the *whole* dense trajectory, not only the nodes.
 
-One interval's equations are an SX Function, mapped over the N intervals; the NLP is an
-MX graph of that map, so building costs one interval's derivatives, not N. The Hessian
+One interval's equations are an SX Function (:mod:`gaitopt._interval`, built once per problem
+and shared by its meshes), mapped over the N intervals; the NLP is an MX graph of that map,
+so building costs one interval's derivatives, not N. The Hessian
 of the Lagrangian is block diagonal over the intervals (the coupling constraints are
 linear), so it is supplied to IPOPT as the mapped SX Hessian of one interval's
 Lagrangian, scattered into a fixed sparsity: far cheaper than differentiating the map
@@ -48,9 +49,8 @@ from typing import Callable
 import casadi as ca
 import numpy as np
 
-from . import se2
-from ._collocation import Basis, basis
-from ._compiled import compile_function
+from ._collocation import Basis
+from ._interval import IntervalKernels
 from .problem import EndCondition, PlanningProblem
 
 # CasADi's map may evaluate the per-interval functions on several threads (GAITOPT_THREADS).
@@ -89,10 +89,15 @@ class Transcription:
 
     def __init__(
         self, problem: PlanningProblem, intervals: int, degree: int, scheme: str, *, mesh: np.ndarray | None = None, compile: bool = False,
-        displacement_row: bool = False,
+        displacement_row: bool = False, kernels: IntervalKernels | None = None,
     ) -> None:
         self.problem = problem
         self.compiled = bool(compile)
+        if kernels is None:
+            kernels = IntervalKernels(problem, degree, scheme)
+        elif not kernels.matches(problem, degree, scheme):
+            raise ValueError(f"the kernels are another problem's or of other polynomials (degree {kernels.degree}, {kernels.scheme!r})")
+        self.kernels = kernels  # one interval's functions, shared by this problem's meshes
         # a row d = w . g(1), unbounded in lbg/ubg (the planner's growth step bounds it per run): a
         # target-free objective with a direction only; None otherwise (see displacement_row)
         self.displacement_row: int | None = None
@@ -100,7 +105,7 @@ class Transcription:
         # interval widths in normalised time (summing to 1); uniform unless refined locally
         self.widths = np.full(intervals, 1.0 / intervals) if mesh is None else np.diff(np.asarray(mesh, float))
         self._H = ca.DM(self.widths).T  # 1 x N, mapped over the intervals
-        self.basis: Basis = basis(degree, scheme)
+        self.basis: Basis = kernels.basis
         sw = problem.swimmer
         n, N, d = sw.n_shape, intervals, degree
         nn = N * (d + 1)
@@ -119,53 +124,8 @@ class Transcription:
             n, N, d, nn, slice(0, n * nn), slice(n * nn, (n + 3) * nn), slice((n + 3) * nn, (n + 3) * nn + 3 * N * d),
             idx_T, start_sl, nx, n_p, idx_e,
         )
-        self.interval_function = self._interval_function()
+        self.interval_function = kernels.function
         self._build()
-
-    def _local(self, function: ca.Function) -> ca.Function:
-        """A per-interval SX function as evaluated in the NLP: compiled when asked for.
-
-        The derivative functions are built with common-subexpression elimination only when
-        compiled: it shortens the C code, but in the virtual machine it costs more at build
-        time (~0.1 s) than it saves in a solve.
-        """
-        return compile_function(function) if self.compiled else function
-
-    # ---------------------------------------------------------------- one interval
-    def _interval_function(self) -> ca.Function:
-        sw, b, pb = self.problem.swimmer, self.basis, self.problem
-        n, d = sw.n_shape, self.basis.degree
-        h = ca.SX.sym("h")  # the interval's width in normalised time
-        S = ca.SX.sym("S", n, d + 1)
-        G = ca.SX.sym("G", 3, d + 1)
-        Xi = ca.SX.sym("Xi", 3, d)
-        residuals, balances, energy, effort, null_effort = [], [], 0, 0, 0
-        P = pb.null_directions
-        for j in range(d):
-            v = ca.mtimes(S, b.C[:, j]) / h  # ds/dtau at collocation point j
-            dG = ca.mtimes(G, b.C[:, j]) / h
-            sj, gj, xi = S[:, j + 1], G[:, j + 1], Xi[:, j]
-            force, power = sw.force_power_function(sj, xi, v)
-            balances.append(force)
-            residuals.append(dG - se2.body_to_lab(gj[2], xi))
-            energy += b.B[j] * h * power
-            effort += b.B[j] * h * ca.sumsqr(v)
-            if P.shape[1]:
-                null_effort += b.B[j] * h * ca.sumsqr(ca.mtimes(P.T, v))
-        outputs = [
-            ca.vertcat(*residuals, *balances),
-            ca.mtimes(S, b.D),
-            ca.mtimes(G, b.D),
-            energy,
-            effort,
-            null_effort,
-            ca.vec(ca.mtimes(S, b.bernstein[:, 1:-1])),  # interior Bernstein coefficients of s (the end ones are node values)
-            ca.vec(ca.mtimes(S, b.bernstein_rate) / h),  # n x d Bernstein coefficients of ds/dtau
-        ]
-        return ca.Function(
-            "interval", [S, G, Xi, h], outputs, ["S", "G", "Xi", "h"],
-            ["residual", "s_end", "g_end", "energy", "effort", "null_effort", "bern", "rate"],
-        )
 
     # ---------------------------------------------------------------- the NLP
     def _equations(
@@ -318,7 +278,7 @@ class Transcription:
         self._energy_row_function = ca.Function("energy_rows", [w, p], [ineqs[-1] if self.n_energy_rows else ca.MX(0, 1)])
         self.final_pose = ca.Function("final_pose", [w], [g_final])
         if self.compiled:
-            eqs, ineqs, _, _, costs, T, g_final = self._equations(self._local(self.interval_function), w, p)
+            eqs, ineqs, _, _, costs, T, g_final = self._equations(self.kernels.local(self.interval_function, True), w, p)
         self.nlp_g = ca.Function("constraints", [w, p], [ca.vertcat(*eqs, *ineqs)])
         self.nlp_f = ca.Function("objective", [w, p], [self._objective(costs, T, g_final, w)])
         self.solver_nlp: dict[str, ca.MX] | ca.Function = self.nlp
@@ -357,13 +317,6 @@ class Transcription:
 
         return to_global
 
-    def _interval_symbols(self) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX]:
-        L = self.layout
-        S = ca.SX.sym("S", L.n, L.degree + 1)
-        G = ca.SX.sym("G", 3, L.degree + 1)
-        Xi = ca.SX.sym("Xi", 3, L.degree)
-        return S, G, Xi, ca.vertcat(ca.vec(S), ca.vec(G), ca.vec(Xi))
-
     def _mx_blocks(self, w: ca.MX) -> tuple[ca.MX, ca.MX, ca.MX]:
         L = self.layout
         return (
@@ -377,12 +330,7 @@ class Transcription:
         constant Jacobian of the linear constraints (continuity, periodicity, bounds, rates)."""
         L = self.layout
         N, d = L.intervals, L.degree
-        S, G, Xi, z = self._interval_symbols()
-        h = ca.SX.sym("h")
-        res = self.interval_function(S, G, Xi, h)[0]
-        J = ca.jacobian(res, z)
-        rows, cols = (np.asarray(a) for a in J.sparsity().get_triplet())
-        local = self._local(ca.Function("interval_jacobian", [S, G, Xi, h], [ca.vertcat(*J.nonzeros())], {"cse": self.compiled}))
+        local, rows, cols = self.kernels.residual_jacobian(self.compiled)
         to_global = self._local_to_global()
         m = 6 * d
         R = np.concatenate([rows + k * m for k in range(N)])
@@ -413,13 +361,7 @@ class Transcription:
         if pb.free_duration:  # T couples every interval: CasADi's reverse mode
             return ca.jacobian(self._energy_row_function(w, p), w)
         N = L.intervals
-        S, G, Xi, z = self._interval_symbols()
-        weights = ca.SX.sym("weights", 3)
-        h = ca.SX.sym("h")
-        _, _, _, energy, effort, null_effort, _, _ = self.interval_function(S, G, Xi, h)
-        grad = ca.jacobian(weights[0] * energy + weights[1] * effort + weights[2] * null_effort, z)  # 1 x nz, sparse
-        entries = np.asarray(grad.sparsity().get_triplet()[1])
-        local = self._local(ca.Function("interval_cost_jacobian", [S, G, Xi, h, weights], [ca.vertcat(*grad.nonzeros())], {"cse": self.compiled}))
+        local, entries = self.kernels.cost_jacobian(self.compiled)
         to_global = self._local_to_global()
         cols = np.concatenate([to_global(entries, k) for k in range(N)])  # every variable belongs to one interval
         sparsity, order = _ccs(np.zeros(cols.size, dtype=int), cols, 1, L.n_x)
@@ -455,18 +397,13 @@ class Transcription:
 
     def gradient_function(self) -> ca.Function | None:
         """Objective and its gradient, from one interval's weighted costs (None when T is free)."""
-        pb, L, F = self.problem, self.layout, self.interval_function
+        pb, L = self.problem, self.layout
         if pb.free_duration:
             return None
         N = L.intervals
-        S, G, Xi, z = self._interval_symbols()
-        weights = ca.SX.sym("weights", 3)
-        h = ca.SX.sym("h")
-        _, _, _, energy, effort, null_effort, _, _ = F(S, G, Xi, h)
-        cost = weights[0] * energy + weights[1] * effort + weights[2] * null_effort
-        local = self._local(ca.Function("interval_gradient", [S, G, Xi, h, weights], [ca.gradient(cost, z)], {"cse": self.compiled}))
+        local = self.kernels.cost_gradient(self.compiled)
         to_global = self._local_to_global()
-        index = np.concatenate([to_global(np.arange(z.numel()), k) for k in range(N)])
+        index = np.concatenate([to_global(np.arange(local.size1_out(0)), k) for k in range(N)])
         order = np.argsort(index)  # every variable belongs to exactly one interval
         w = ca.MX.sym("x", L.n_x)
         p = ca.MX.sym("p", L.n_p)
@@ -487,21 +424,12 @@ class Transcription:
         With a free duration the objective couples T with every interval; CasADi's
         automatic Hessian is used then.
         """
-        pb, L, F = self.problem, self.layout, self.interval_function
+        pb, L = self.problem, self.layout
         if pb.free_duration:
             return None
         N, d = L.intervals, L.degree
-        S, G, Xi, z = self._interval_symbols()
-        lam = ca.SX.sym("lam", 6 * d)
-        weights = ca.SX.sym("weights", 3)  # multipliers of energy, effort, null effort
-        h = ca.SX.sym("h")
-        res, _, _, energy, effort, null_effort, _, _ = F(S, G, Xi, h)
-        lag = ca.dot(lam, res) + weights[0] * energy + weights[1] * effort + weights[2] * null_effort
-        H = ca.triu(ca.hessian(lag, z)[0])
-        rows, cols = H.sparsity().get_triplet()
-        local = self._local(ca.Function("interval_hessian", [S, G, Xi, h, lam, weights], [ca.vertcat(*H.nonzeros())], {"cse": self.compiled}))
+        local, rows, cols = self.kernels.lagrangian_hessian(self.compiled)
         to_global = self._local_to_global()
-        rows, cols = np.asarray(rows), np.asarray(cols)
         R = np.concatenate([to_global(rows, k) for k in range(N)])
         C = np.concatenate([to_global(cols, k) for k in range(N)])
         sparsity, order = _ccs(R, C, L.n_x, L.n_x)

@@ -27,6 +27,7 @@ import numpy as np
 
 from . import _compiled as compiled, _guesses as guesses, _interrupt as interrupt, _search, lie, se2
 from ._callbacks import Progress, StopWhen, print_progress
+from ._interval import IntervalKernels
 from ._optimality import STILL_SEARCH, OptimalityEvidence, Search
 from .body import Swimmer, check_integer
 from .controllability import controllability
@@ -244,12 +245,15 @@ class _Stage:
     It keeps the last two verified solutions on this mesh for warm starts.
     """
 
-    def __init__(self, problem: PlanningProblem, discretisation: Discretisation, options: SolverOptions, displacement_row: bool = False) -> None:
+    def __init__(
+        self, problem: PlanningProblem, discretisation: Discretisation, options: SolverOptions, displacement_row: bool = False,
+        kernels: IntervalKernels | None = None,
+    ) -> None:
         t0 = time.perf_counter()
         self.problem, self.discretisation, self.options = problem, discretisation, options
         d = discretisation
         self.transcription = tr = Transcription(
-            problem, d.intervals, d.degree, d.scheme, mesh=d.mesh, compile=options.compile, displacement_row=displacement_row
+            problem, d.intervals, d.degree, d.scheme, mesh=d.mesh, compile=options.compile, displacement_row=displacement_row, kernels=kernels
         )
         self._hessian = tr.hessian_function()
         self._jacobian = tr.jacobian_function()
@@ -682,7 +686,9 @@ class Planner:
         self.problem: PlanningProblem = problem
         self.discretisation: Discretisation = discretisation
         self.options: SolverOptions = solver
-        self._base = _Stage(problem, discretisation, solver)
+        # one interval's functions, shared by every mesh's NLP (the base, half, coarse and refined meshes)
+        self._kernels = IntervalKernels(problem, discretisation.degree, discretisation.scheme)
+        self._base = _Stage(problem, discretisation, solver, kernels=self._kernels)
         self._stage = self._base  # the mesh that solves the next target
         self._refined: dict[bytes, _Stage] = {}
         self._coarse: _Stage | None = None  # the global search's coarse mesh, built on first use
@@ -962,7 +968,7 @@ class Planner:
         if not d > 0:
             return []
         if self._growth is None:  # the same NLP with the displacement as a row, built on first use
-            self._growth = _Stage(self.problem, self.discretisation, self.options, displacement_row=True)
+            self._growth = _Stage(self.problem, self.discretisation, self.options, displacement_row=True, kernels=self._kernels)
             self.build_time += self._growth.build_time
         label = f"grown to {GROWTH:g} d of {best.label}"
         grown = self._growth.run(self._growth.solver, label, best.x, p, displacement_floor=GROWTH * d)
@@ -980,7 +986,7 @@ class Planner:
             half = _search.half_discretisation(self.discretisation)
             if half is None:
                 return None
-            self._half = _Stage(self.problem, half, self.options)
+            self._half = _Stage(self.problem, half, self.options, kernels=self._kernels)
             self.build_time += self._half.build_time
         return self._half
 
@@ -988,7 +994,7 @@ class Planner:
         """The coarse mesh of the global search (:mod:`gaitopt._search`), built once."""
         if self._coarse is None:
             self._coarse = _Stage(
-                self.problem, _search.coarse_discretisation(self.discretisation), _search.coarse_solver_options(self.options)
+                self.problem, _search.coarse_discretisation(self.discretisation), _search.coarse_solver_options(self.options), kernels=self._kernels
             )
             self.build_time += self._coarse.build_time
         return self._coarse
@@ -1078,7 +1084,7 @@ class Planner:
         if key not in self._refined:
             if len(self._refined) >= _MAX_CACHED_STAGES:
                 self._refined.pop(next(iter(self._refined)))
-            self._refined[key] = _Stage(self.problem, stage.discretisation.refined(fine), self.options)
+            self._refined[key] = _Stage(self.problem, stage.discretisation.refined(fine), self.options, kernels=self._kernels)
         refined = self._refined[key]
         refined.forget()
         return refined

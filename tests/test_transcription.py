@@ -99,3 +99,36 @@ def test_efficiency_objective_is_finite_where_ipopt_relaxes_the_energy_floor():
     x[tr.layout.energy_index] = 2.5
     value, _ = f(x, params)
     assert float(value) == pytest.approx(-d / np.sqrt(2.5 * T), rel=1e-12)
+
+
+def test_one_problems_meshes_share_its_interval_kernels_with_the_same_derivatives():
+    """A planner's stages (base, half, refined meshes) share one ``IntervalKernels``: a
+    transcription on another mesh built from them has the derivatives of one built afresh,
+    and they match automatic differentiation; kernels of another problem or of other
+    polynomials are refused."""
+    from gaitopt import Planner
+    from gaitopt._interval import IntervalKernels
+
+    planner = Planner(models.stretching(), objective="efficiency", direction=(1.0, 0.0, 0.0), transverse="zero", compile=False)
+    half = planner._half_stage()
+    assert half.transcription.kernels is planner.transcription.kernels
+    pb = planner.problem
+    kernels = planner.transcription.kernels
+    mesh = np.array([0.0, 0.1, 0.3, 0.35, 0.6, 1.0])
+    shared = Transcription(pb, 5, 3, "legendre", mesh=mesh, kernels=kernels)
+    fresh = Transcription(pb, 5, 3, "legendre", mesh=mesh)
+    rng = np.random.default_rng(4)
+    x, p, lam = rng.uniform(-1, 1, shared.layout.n_x), shared.parameters(np.zeros(3)), rng.normal(size=shared.lbg.size)
+    for a, b in ((shared.gradient_function(), fresh.gradient_function()), (shared.jacobian_function(), fresh.jacobian_function())):
+        for u, v in zip(a(x, p), b(x, p)):
+            np.testing.assert_array_equal(np.asarray(ca.densify(u)), np.asarray(ca.densify(v)))
+    np.testing.assert_array_equal(
+        np.asarray(ca.densify(shared.hessian_function()(x, p, 1.0, lam))), np.asarray(ca.densify(fresh.hessian_function()(x, p, 1.0, lam)))
+    )
+    assert_derivatives_match(shared, x, p, lam)
+    other = make_problem(models.stretching(), objective="efficiency", direction=(1.0, 0.0, 0.0))
+    with pytest.raises(ValueError, match="another problem"):
+        Transcription(other, 5, 3, "legendre", kernels=kernels)
+    with pytest.raises(ValueError, match="degree 3"):
+        Transcription(pb, 5, 4, "legendre", kernels=kernels)
+    assert IntervalKernels(pb, 3, "legendre").matches(pb, 3, "legendre")
