@@ -11,7 +11,7 @@
    ``L = int sqrt(u^T M u) dt`` and its extent (the largest range of a shape variable, as a
    fraction of that variable's bound span). Each plan is timed serially and with
    ``threads=THREADS``, each the median of ``REPEATS`` runs, as ratios to the main problem timed the
-   same way (the goal: <= 3).
+   same way, alternately with that plan's runs (the goal: <= 3).
    The efficiency plans compile by default (``compile=None``); the run uses an empty cache of
    compiled libraries and times each efficiency plan's first run (which compiles, for a model's
    first) apart from the timed runs.
@@ -27,7 +27,7 @@
 3. Speed goal: each new problem file (``problems/purcell_most_efficient.toml``,
    ``stretching_fastest_turn.toml``, ``purcell_free_stroke.toml``) planned in this run, its
    time divided by that of the README's main problem (``problems/stretching_forward.toml``),
-   each the median of ``REPEATS`` runs including the NLP build. Goal: <= 3.
+   each the median of ``REPEATS`` runs including the NLP build, the two alternated. Goal: <= 3.
 
 Run:  python benchmarks/problem_forms.py
 Writes benchmarks/results/problem_forms.md, problem_forms.png, problem_forms.json and problem_forms.txt.
@@ -39,6 +39,7 @@ import json
 import os
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import casadi as ca
@@ -56,6 +57,7 @@ RATE = 2.0
 FIGURE_MODELS = ("purcell", "sliding", "stretching")
 FRACTIONS = np.linspace(0.15, 1.6, 7)  # distances of the energy-optimal family, in units of the efficiency optimum's
 NEW_PROBLEMS = ("purcell_most_efficient", "stretching_fastest_turn", "purcell_free_stroke")
+MAIN = "stretching_forward"  # the README's main problem
 REPEATS = 3
 THREADS = 2  # this machine's cores
 
@@ -99,19 +101,32 @@ def row(name: str, form: str, gait: gaitopt.Gait, seconds: float) -> dict:
     }
 
 
-def timed_plan(sw: gaitopt.Swimmer, options: dict) -> tuple[float, gaitopt.Gait]:
-    """The median time of ``REPEATS`` plans (as the main problem's: one run varies by up to 30% on
-    this machine), and the last plan's gait (each run finds the same one)."""
-    times, gait = [], None
+def timed_against_main(run: Callable[[], gaitopt.Gait], threads: int = 1) -> tuple[float, float, gaitopt.Gait]:
+    """The median times of ``REPEATS`` runs of ``run`` and of as many of the main problem (with
+    ``threads``), alternated, and the last run's gait (each run finds the same one).
+
+    One run varies by up to 30% on this machine, and its speed drifts over the half hour of
+    this benchmark (session 20, by hand: the same plan's IPOPT iterations took 2.4 to 5.7 ms
+    within minutes); a ratio to the main problem timed next to it is not that drift's.
+    """
+    main, times, gait = [], [], None
     for _ in range(REPEATS):
         t = time.perf_counter()
-        gait = gaitopt.plan(sw, None, throw=False, **options)
+        gaitopt.solve_problem(ROOT / "problems" / f"{MAIN}.toml", threads=threads)
+        main.append(time.perf_counter() - t)
+        t = time.perf_counter()
+        gait = run()
         times.append(time.perf_counter() - t)
-    return float(np.median(times)), gait
+    return float(np.median(times)), float(np.median(main)), gait
 
 
-def table_rows(reference: dict) -> list[dict]:
-    """Every plan twice, serial and with ``threads=THREADS``; ratios to the main problem timed the same way."""
+def timed_plan(sw: gaitopt.Swimmer, options: dict) -> tuple[float, float, gaitopt.Gait]:
+    """:func:`timed_against_main` of ``gaitopt.plan(sw, None, **options)``."""
+    return timed_against_main(lambda: gaitopt.plan(sw, None, throw=False, **options), options.get("threads", 1))
+
+
+def table_rows() -> list[dict]:
+    """Every plan twice, serial and with ``threads=THREADS``; ratios to the main problem timed alternately with it."""
     rows = []
     for name in models.available():
         sw = models.create(name)
@@ -130,14 +145,15 @@ def table_rows(reference: dict) -> list[dict]:
                 t = time.perf_counter()
                 gaitopt.plan(sw, None, throw=False, **options)
                 first = time.perf_counter() - t
-            seconds, gait = timed_plan(sw, options)
+            seconds, main, gait = timed_plan(sw, options)
             rows.append(row(name, form, gait, seconds))
             rows[-1]["seconds_first"] = first
             rows[-1]["compiled"] = gaitopt.Planner(sw, **options).options.compile
-            rows[-1]["seconds_threads"], threaded = timed_plan(sw, {**options, "threads": THREADS})
+            rows[-1]["seconds_threads"], main_threads, threaded = timed_plan(sw, {**options, "threads": THREADS})
             rows[-1]["threads_same"] = bool(threaded.status == gait.status and threaded.efficiency() == rows[-1]["efficiency"])
-            rows[-1]["ratio"] = rows[-1]["seconds"] / reference["seconds"]
-            rows[-1]["ratio_threads"] = rows[-1]["seconds_threads"] / reference["seconds_threads"]
+            rows[-1]["main_seconds"], rows[-1]["main_seconds_threads"] = main, main_threads
+            rows[-1]["ratio"] = rows[-1]["seconds"] / main
+            rows[-1]["ratio_threads"] = rows[-1]["seconds_threads"] / main_threads
             print(f"  {name:11s} {form:18s} {rows[-1]['status']:20s} efficiency {rows[-1]['efficiency']:.4g}  speed {rows[-1]['speed']:.4g}"
                   f"  {rows[-1]['seconds']:.2f} s ({rows[-1]['ratio']:.2f}x), threads {rows[-1]['seconds_threads']:.2f} s", flush=True)
     return rows
@@ -194,24 +210,26 @@ def _bound_text(d: dict, family: list[dict]) -> str:
             f"above every gait plotted: {'yes' if below else 'NO'}.")
 
 
-def timed_problem(stem: str, threads: int = 1) -> tuple[float, gaitopt.Gait]:
-    times, gait = [], None
-    for _ in range(REPEATS):
-        t = time.perf_counter()
-        gait = gaitopt.solve_problem(ROOT / "problems" / f"{stem}.toml", threads=threads)
-        times.append(time.perf_counter() - t)
-    return float(np.median(times)), gait
-
-
 def speed_goal() -> dict:
-    reference, _ = timed_problem("stretching_forward")
-    threaded, _ = timed_problem("stretching_forward", THREADS)
-    out = {"reference": {"problem": "stretching_forward", "seconds": reference, "seconds_threads": threaded}, "problems": []}
+    """Each new problem file timed alternately with the main problem; the main problem's own times (the first of them) for the text."""
+    out: dict = {"reference": {"problem": MAIN}, "problems": []}
     for stem in NEW_PROBLEMS:
-        seconds, gait = timed_problem(stem)
-        out["problems"].append({"problem": stem, "seconds": seconds, "ratio": seconds / reference, "status": gait.status.value})
-        print(f"  {stem}: {seconds:.2f} s = {seconds / reference:.2f} x the main problem ({reference:.2f} s)", flush=True)
+        seconds, main, gait = timed_against_main(lambda: gaitopt.solve_problem(ROOT / "problems" / f"{stem}.toml"))
+        out["problems"].append({"problem": stem, "seconds": seconds, "main_seconds": main, "ratio": seconds / main, "status": gait.status.value})
+        print(f"  {stem}: {seconds:.2f} s = {seconds / main:.2f} x the main problem ({main:.2f} s)", flush=True)
     return out
+
+
+def main_times(rows: list[dict], speed: dict) -> None:
+    """The range of the main problem's medians over the run (serial and threaded), into ``speed["reference"]``."""
+    serial = [r["main_seconds"] for r in rows] + [p["main_seconds"] for p in speed["problems"]]
+    threaded = [r["main_seconds_threads"] for r in rows]
+    speed["reference"].update(seconds=(min(serial), float(np.median(serial)), max(serial)), seconds_threads=(min(threaded), float(np.median(threaded)), max(threaded)))
+
+
+def _span(seconds: tuple[float, float, float]) -> str:
+    """``(min, median, max)`` as text: ``median (min-max)``."""
+    return f"{seconds[1]:.2f} ({seconds[0]:.2f}-{seconds[2]:.2f})"
 
 
 def write(rows: list[dict], fig: dict, speed: dict) -> None:
@@ -232,10 +250,10 @@ def write(rows: list[dict], fig: dict, speed: dict) -> None:
         "efficiency (each forward gait is one of its feasible gaits; the planner's answer is a local optimum, so a row above it shows it local).",
         "Efficiency = d / sqrt(E T); metric length = int sqrt(u^T M u) dt; extent = largest range of a shape",
         "variable over its bound span. Every plan starts on the default 40 intervals; N is the final mesh.",
-        f"Time: a median of {REPEATS} plans, build included; ratio: to the main problem `problems/{speed['reference']['problem']}.toml`",
-        f"({speed['reference']['seconds']:.2f} s, a median of {REPEATS}) in this run (goal <= 3). The last two columns: the",
-        f"same plan with `threads={THREADS}`, and its ratio to the main problem with `threads={THREADS}`",
-        f"({speed['reference']['seconds_threads']:.2f} s); every threaded plan found the same gait: "
+        f"Time: a median of {REPEATS} plans, build included; ratio: to the median of the main problem `problems/{speed['reference']['problem']}.toml`",
+        f"timed alternately with that row's plans (its medians {_span(speed['reference']['seconds'])} s over this run; goal <= 3). The last two columns: the",
+        f"same plan with `threads={THREADS}`, and its ratio to the main problem with `threads={THREADS}` timed alternately with it",
+        f"({_span(speed['reference']['seconds_threads'])} s); every threaded plan found the same gait: "
         f"{'yes' if all(r['threads_same'] for r in rows) else 'NO'}.",
         "C: compiled C by default (`compile=None`: the efficiency's search, where a C compiler is found). The libraries",
         "of this run are compiled afresh (an empty `GAITOPT_CACHE`): 'first run' is each efficiency plan's first run,",
@@ -269,15 +287,15 @@ def write(rows: list[dict], fig: dict, speed: dict) -> None:
     ref = speed["reference"]
     lines += [
         "",
-        f"## Speed goal (each a median of {REPEATS} runs, build included; goal <= 3x)",
+        f"## Speed goal (each a median of {REPEATS} runs, build included, alternated with the main problem's; goal <= 3x)",
         "",
-        f"Main problem `problems/{ref['problem']}.toml`: {ref['seconds']:.2f} s.",
+        f"Main problem `problems/{ref['problem']}.toml`: its medians {_span(ref['seconds'])} s over this run.",
         "",
-        "| problem | status | time (s) | ratio |",
-        "|---|---|---|---|",
+        "| problem | status | time (s) | main problem (s) | ratio |",
+        "|---|---|---|---|---|",
     ]
     for p in speed["problems"]:
-        lines.append(f"| `problems/{p['problem']}.toml` | {p['status']} | {p['seconds']:.2f} | {p['ratio']:.2f} |")
+        lines.append(f"| `problems/{p['problem']}.toml` | {p['status']} | {p['seconds']:.2f} | {p['main_seconds']:.2f} | {p['ratio']:.2f} |")
     text = "\n".join(lines) + "\n"
     (OUT / "problem_forms.md").write_text(text)
     (OUT / "problem_forms.txt").write_text(text)
@@ -306,7 +324,8 @@ def main() -> None:
     print("speed goal: the main problem and the problem files", flush=True)
     speed = speed_goal()
     print("table: most efficient and fastest forward gaits", flush=True)
-    rows = table_rows(speed["reference"])
+    rows = table_rows()
+    main_times(rows, speed)
     print("figure: efficiency against loop size", flush=True)
     fig = figure_data()
     write(rows, fig, speed)
