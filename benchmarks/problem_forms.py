@@ -10,8 +10,8 @@
    intervals and refines where verification asks for it), and the loop's size: its metric length
    ``L = int sqrt(u^T M u) dt`` and its extent (the largest range of a shape variable, as a
    fraction of that variable's bound span). Each plan is timed serially and with
-   ``threads=THREADS``, each the median of ``REPEATS`` runs, as ratios to the main problem timed the
-   same way, alternately with that plan's runs (the goal: <= 3).
+   ``threads=THREADS``, each the fastest of ``REPEATS`` runs (and their median), as ratios to the main
+   problem timed the same way, alternately with that plan's runs (the goal: <= 3).
    The efficiency plans compile by default (``compile=None``); the run uses an empty cache of
    compiled libraries and times each efficiency plan's first run (which compiles, for a model's
    first) apart from the timed runs.
@@ -27,7 +27,7 @@
 3. Speed goal: each new problem file (``problems/purcell_most_efficient.toml``,
    ``stretching_fastest_turn.toml``, ``purcell_free_stroke.toml``) planned in this run, its
    time divided by that of the README's main problem (``problems/stretching_forward.toml``),
-   each the median of ``REPEATS`` runs including the NLP build, the two alternated. Goal: <= 3.
+   each the fastest of ``REPEATS`` runs including the NLP build, the two alternated. Goal: <= 3.
 
 Run:  python benchmarks/problem_forms.py
 Writes benchmarks/results/problem_forms.md, problem_forms.png, problem_forms.json and problem_forms.txt.
@@ -85,7 +85,7 @@ def displacement(gait: gaitopt.Gait) -> float:
     return float(np.hypot(g[0], g[1])) if gait.direction is None else float(unit_weights(np.asarray(gait.direction, float)) @ g)  # as Gait.efficiency
 
 
-def row(name: str, form: str, gait: gaitopt.Gait, seconds: float) -> dict:
+def row(name: str, form: str, gait: gaitopt.Gait) -> dict:
     return {
         "model": name,
         "form": form,
@@ -97,17 +97,19 @@ def row(name: str, form: str, gait: gaitopt.Gait, seconds: float) -> dict:
         "metric_length": metric_length(gait),
         "extent": extent(gait),
         "intervals": gait.intervals,
-        "seconds": seconds,
     }
 
 
-def timed_against_main(run: Callable[[], gaitopt.Gait], threads: int = 1) -> tuple[float, float, gaitopt.Gait]:
-    """The median times of ``REPEATS`` runs of ``run`` and of as many of the main problem (with
+def timed_against_main(run: Callable[[], gaitopt.Gait], threads: int = 1) -> tuple[list[float], list[float], gaitopt.Gait]:
+    """The times of ``REPEATS`` runs of ``run`` and of as many of the main problem (with
     ``threads``), alternated, and the last run's gait (each run finds the same one).
 
     One run varies by up to 30% on this machine, and its speed drifts over the half hour of
     this benchmark (session 20, by hand: the same plan's IPOPT iterations took 2.4 to 5.7 ms
-    within minutes); a ratio to the main problem timed next to it is not that drift's.
+    within minutes; the main problem's medians 2.06-3.45 s in one run); a ratio to the main
+    problem timed next to it is not that drift's. The other load on the machine only slows a
+    run down, so the fastest run is the estimate of a plan's own time (as ``timeit``'s); the
+    medians are reported too.
     """
     main, times, gait = [], [], None
     for _ in range(REPEATS):
@@ -117,10 +119,19 @@ def timed_against_main(run: Callable[[], gaitopt.Gait], threads: int = 1) -> tup
         t = time.perf_counter()
         gait = run()
         times.append(time.perf_counter() - t)
-    return float(np.median(times)), float(np.median(main)), gait
+    return times, main, gait
 
 
-def timed_plan(sw: gaitopt.Swimmer, options: dict) -> tuple[float, float, gaitopt.Gait]:
+def timing(times: list[float], main: list[float], suffix: str = "") -> dict:
+    """A row's timing fields: its fastest run and median, the main problem's, and the two ratios."""
+    return {
+        f"seconds{suffix}": min(times), f"seconds_median{suffix}": float(np.median(times)), f"seconds_all{suffix}": times,
+        f"main_seconds{suffix}": min(main), f"main_seconds_median{suffix}": float(np.median(main)), f"main_seconds_all{suffix}": main,
+        f"ratio{suffix}": min(times) / min(main), f"ratio_median{suffix}": float(np.median(times) / np.median(main)),
+    }
+
+
+def timed_plan(sw: gaitopt.Swimmer, options: dict) -> tuple[list[float], list[float], gaitopt.Gait]:
     """:func:`timed_against_main` of ``gaitopt.plan(sw, None, **options)``."""
     return timed_against_main(lambda: gaitopt.plan(sw, None, throw=False, **options), options.get("threads", 1))
 
@@ -145,15 +156,13 @@ def table_rows() -> list[dict]:
                 t = time.perf_counter()
                 gaitopt.plan(sw, None, throw=False, **options)
                 first = time.perf_counter() - t
-            seconds, main, gait = timed_plan(sw, options)
-            rows.append(row(name, form, gait, seconds))
+            times, main, gait = timed_plan(sw, options)
+            rows.append({**row(name, form, gait), **timing(times, main)})
             rows[-1]["seconds_first"] = first
             rows[-1]["compiled"] = gaitopt.Planner(sw, **options).options.compile
-            rows[-1]["seconds_threads"], main_threads, threaded = timed_plan(sw, {**options, "threads": THREADS})
+            times, main, threaded = timed_plan(sw, {**options, "threads": THREADS})
+            rows[-1].update(timing(times, main, "_threads"))
             rows[-1]["threads_same"] = bool(threaded.status == gait.status and threaded.efficiency() == rows[-1]["efficiency"])
-            rows[-1]["main_seconds"], rows[-1]["main_seconds_threads"] = main, main_threads
-            rows[-1]["ratio"] = rows[-1]["seconds"] / main
-            rows[-1]["ratio_threads"] = rows[-1]["seconds_threads"] / main_threads
             print(f"  {name:11s} {form:18s} {rows[-1]['status']:20s} efficiency {rows[-1]['efficiency']:.4g}  speed {rows[-1]['speed']:.4g}"
                   f"  {rows[-1]['seconds']:.2f} s ({rows[-1]['ratio']:.2f}x), threads {rows[-1]['seconds_threads']:.2f} s", flush=True)
     return rows
@@ -214,14 +223,15 @@ def speed_goal() -> dict:
     """Each new problem file timed alternately with the main problem; the main problem's own times (the first of them) for the text."""
     out: dict = {"reference": {"problem": MAIN}, "problems": []}
     for stem in NEW_PROBLEMS:
-        seconds, main, gait = timed_against_main(lambda: gaitopt.solve_problem(ROOT / "problems" / f"{stem}.toml"))
-        out["problems"].append({"problem": stem, "seconds": seconds, "main_seconds": main, "ratio": seconds / main, "status": gait.status.value})
-        print(f"  {stem}: {seconds:.2f} s = {seconds / main:.2f} x the main problem ({main:.2f} s)", flush=True)
+        times, main, gait = timed_against_main(lambda: gaitopt.solve_problem(ROOT / "problems" / f"{stem}.toml"))
+        out["problems"].append({"problem": stem, "status": gait.status.value, **timing(times, main)})
+        p = out["problems"][-1]
+        print(f"  {stem}: {p['seconds']:.2f} s = {p['ratio']:.2f} x the main problem ({p['main_seconds']:.2f} s)", flush=True)
     return out
 
 
 def main_times(rows: list[dict], speed: dict) -> None:
-    """The range of the main problem's medians over the run (serial and threaded), into ``speed["reference"]``."""
+    """The range of the main problem's fastest runs over the run (serial and threaded), into ``speed["reference"]``."""
     serial = [r["main_seconds"] for r in rows] + [p["main_seconds"] for p in speed["problems"]]
     threaded = [r["main_seconds_threads"] for r in rows]
     speed["reference"].update(seconds=(min(serial), float(np.median(serial)), max(serial)), seconds_threads=(min(threaded), float(np.median(threaded)), max(threaded)))
@@ -250,25 +260,27 @@ def write(rows: list[dict], fig: dict, speed: dict) -> None:
         "efficiency (each forward gait is one of its feasible gaits; the planner's answer is a local optimum, so a row above it shows it local).",
         "Efficiency = d / sqrt(E T); metric length = int sqrt(u^T M u) dt; extent = largest range of a shape",
         "variable over its bound span. Every plan starts on the default 40 intervals; N is the final mesh.",
-        f"Time: a median of {REPEATS} plans, build included; ratio: to the median of the main problem `problems/{speed['reference']['problem']}.toml`",
-        f"timed alternately with that row's plans (its medians {_span(speed['reference']['seconds'])} s over this run; goal <= 3). The last two columns: the",
-        f"same plan with `threads={THREADS}`, and its ratio to the main problem with `threads={THREADS}` timed alternately with it",
+        f"Time: the fastest of {REPEATS} plans, build included (the machine's other load only slows a run down); ratio: to the fastest of {REPEATS}",
+        f"runs of the main problem `problems/{speed['reference']['problem']}.toml` timed alternately with that row's plans (its fastest runs",
+        f"{_span(speed['reference']['seconds'])} s over this run: the machine's speed drifts; goal <= 3); 'of medians': the ratio of the two medians.",
+        f"The last columns: the same with `threads={THREADS}`, against the main problem with `threads={THREADS}`",
         f"({_span(speed['reference']['seconds_threads'])} s); every threaded plan found the same gait: "
         f"{'yes' if all(r['threads_same'] for r in rows) else 'NO'}.",
         "C: compiled C by default (`compile=None`: the efficiency's search, where a C compiler is found). The libraries",
         "of this run are compiled afresh (an empty `GAITOPT_CACHE`): 'first run' is each efficiency plan's first run,",
         "which for a model's first efficiency plan includes compiling its libraries (Purcell's were compiled by",
-        "`purcell_most_efficient.toml` above; every start and mesh shares them); 'time' is the median of the runs after it.",
+        "`purcell_most_efficient.toml` above; every start and mesh shares them); 'time' is the fastest of the runs after it.",
         "",
-        f"| model | gait | status | efficiency | speed | energy | metric length | extent | N | C | first run (s) | time (s) | ratio | threads={THREADS} (s) | ratio |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        f"| model | gait | status | efficiency | speed | energy | metric length | extent | N | C | first run (s) | time (s) | ratio | of medians "
+        f"| threads={THREADS} (s) | ratio | of medians |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         first = "-" if r["seconds_first"] is None else f"{r['seconds_first']:.2f}"
         lines.append(
             f"| {r['model']} | {r['form']} | {r['status']} | {r['efficiency']:.4g} | {r['speed']:.4g} | {r['energy']:.4g} | "
             f"{r['metric_length']:.4g} | {r['extent']:.3f} | {r['intervals']} | {'yes' if r['compiled'] else 'no'} | {first} | "
-            f"{r['seconds']:.2f} | {r['ratio']:.2f} | {r['seconds_threads']:.2f} | {r['ratio_threads']:.2f} |"
+            f"{r['seconds']:.2f} | {r['ratio']:.2f} | {r['ratio_median']:.2f} | {r['seconds_threads']:.2f} | {r['ratio_threads']:.2f} | {r['ratio_median_threads']:.2f} |"
         )
     lines += ["", "## Efficiency against loop size (the figure)", ""]
     for name, d in fig.items():
@@ -287,15 +299,15 @@ def write(rows: list[dict], fig: dict, speed: dict) -> None:
     ref = speed["reference"]
     lines += [
         "",
-        f"## Speed goal (each a median of {REPEATS} runs, build included, alternated with the main problem's; goal <= 3x)",
+        f"## Speed goal (each the fastest of {REPEATS} runs, build included, alternated with the main problem's; goal <= 3x)",
         "",
-        f"Main problem `problems/{ref['problem']}.toml`: its medians {_span(ref['seconds'])} s over this run.",
+        f"Main problem `problems/{ref['problem']}.toml`: its fastest runs {_span(ref['seconds'])} s over this run.",
         "",
-        "| problem | status | time (s) | main problem (s) | ratio |",
-        "|---|---|---|---|---|",
+        "| problem | status | time (s) | main problem (s) | ratio | of medians |",
+        "|---|---|---|---|---|---|",
     ]
     for p in speed["problems"]:
-        lines.append(f"| `problems/{p['problem']}.toml` | {p['status']} | {p['seconds']:.2f} | {p['main_seconds']:.2f} | {p['ratio']:.2f} |")
+        lines.append(f"| `problems/{p['problem']}.toml` | {p['status']} | {p['seconds']:.2f} | {p['main_seconds']:.2f} | {p['ratio']:.2f} | {p['ratio_median']:.2f} |")
     text = "\n".join(lines) + "\n"
     (OUT / "problem_forms.md").write_text(text)
     (OUT / "problem_forms.txt").write_text(text)

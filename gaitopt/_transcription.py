@@ -51,6 +51,7 @@ import numpy as np
 
 from ._collocation import Basis
 from ._interval import IntervalKernels
+from .errors import InputError
 from .problem import EndCondition, PlanningProblem
 
 # CasADi's map may evaluate the per-interval functions on several threads (GAITOPT_THREADS).
@@ -96,7 +97,7 @@ class Transcription:
         if kernels is None:
             kernels = IntervalKernels(problem, degree, scheme)
         elif not kernels.matches(problem, degree, scheme):
-            raise ValueError(f"the kernels are another problem's or of other polynomials (degree {kernels.degree}, {kernels.scheme!r})")
+            raise InputError(f"the kernels are another problem's or of other polynomials (degree {kernels.degree}, {kernels.scheme!r})")
         self.kernels = kernels  # one interval's functions, shared by this problem's meshes
         # a row d = w . g(1), unbounded in lbg/ubg (the planner's growth step bounds it per run): a
         # target-free objective with a direction only; None otherwise (see displacement_row)

@@ -108,6 +108,7 @@ def test_one_problems_meshes_share_its_interval_kernels_with_the_same_derivative
     polynomials are refused."""
     from gaitopt import Planner
     from gaitopt._interval import IntervalKernels
+    from gaitopt.errors import InputError
 
     planner = Planner(models.stretching(), objective="efficiency", direction=(1.0, 0.0, 0.0), transverse="zero", compile=False)
     half = planner._half_stage()
@@ -127,8 +128,8 @@ def test_one_problems_meshes_share_its_interval_kernels_with_the_same_derivative
     )
     assert_derivatives_match(shared, x, p, lam)
     other = make_problem(models.stretching(), objective="efficiency", direction=(1.0, 0.0, 0.0))
-    with pytest.raises(ValueError, match="another problem"):
+    with pytest.raises(InputError, match="another problem"):
         Transcription(other, 5, 3, "legendre", kernels=kernels)
-    with pytest.raises(ValueError, match="degree 3"):
+    with pytest.raises(InputError, match="degree 3"):
         Transcription(pb, 5, 4, "legendre", kernels=kernels)
     assert IntervalKernels(pb, 3, "legendre").matches(pb, 3, "legendre")
