@@ -42,7 +42,7 @@ Problem forms (the objective and what the gait must reach):
     meshes reach farther (0.1331; from the reference shape the grown gait, of many strokes,
     climbs to 0.1579 on 195 intervals and 0.1592 on 453, at IPOPT's iteration limit, but is
     verified on neither, so ``search="growth"`` returns the search's best there, 0.1181;
-    ``benchmarks/results/problem_forms.json``, session 19).
+    ``benchmarks/results/problem_forms.json``, sessions 19 and 20).
 
   The bound to compare with: a gait along a direction ``w`` on (x, y) alone (no weight on
   theta) with ``transverse="zero"`` is a feasible gait of ``direction=None`` with
