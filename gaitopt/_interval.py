@@ -6,8 +6,8 @@ on the mesh: the interval's width is an input. A planner transcribes one problem
 meshes (its base mesh, half of it, the screen's coarse mesh, every refined mesh), so it builds
 one :class:`IntervalKernels` and hands it to each: the symbolic derivatives, the C code that
 names a compiled library and the library's loading are done once, not once per mesh
-(measured, session 20: 0.15 of the 0.25 s that building the efficiency's NLP on 88 intervals
-took for the stretching swimmer, compiled).
+(measured, session 20: building the stretching swimmer's efficiency NLP, compiled, on a refined
+mesh of 88 or 112 intervals took 0.10-0.13 s instead of 0.25-0.42 s).
 """
 
 from __future__ import annotations
@@ -56,12 +56,7 @@ class IntervalKernels:
         return problem is self.problem and degree == self.degree and scheme == self.scheme
 
     def local(self, function: ca.Function, compiled: bool) -> ca.Function:
-        """``function`` as the NLP evaluates it: compiled when asked for (once per kernel).
-
-        The derivative functions are built with common-subexpression elimination only when
-        compiled: it shortens the C code, but in the virtual machine it costs more at build
-        time (~0.1 s) than it saves in a solve.
-        """
+        """``function`` as the NLP evaluates it: compiled when asked for (once per kernel)."""
         if not compiled:
             return function
         name = function.name()
@@ -119,7 +114,12 @@ class IntervalKernels:
 
     def _function(self, name: str, compiled: bool, build: Callable[[], tuple[list[ca.SX], list[ca.SX]]]) -> ca.Function:
         """The derivative function ``name`` from its inputs and outputs (``build``, run once),
-        with CSE when compiled (see :meth:`local`), compiled when asked for; made once per flag."""
+        compiled when asked for; made once per flag.
+
+        The derivative functions are built with common-subexpression elimination only when
+        compiled: it shortens the C code, but in the virtual machine it costs more at build
+        time (~0.1 s) than it saves in a solve.
+        """
         key = f"{name}/{'compiled' if compiled else 'sx'}"
         if key not in self._made:
             if name not in self._expressions:
@@ -136,7 +136,7 @@ class IntervalKernels:
     def _residual_jacobian(self) -> tuple[list[ca.SX], list[ca.SX]]:
         S, G, Xi, h, z = self.symbols()
         J = ca.jacobian(self.function(S, G, Xi, h)[0], z)
-        self._sparsity["interval_jacobian"] = tuple(np.asarray(a) for a in J.sparsity().get_triplet())
+        self._sparsity["interval_jacobian"] = tuple(_read_only(a) for a in J.sparsity().get_triplet())
         return [S, G, Xi, h], [ca.vertcat(*J.nonzeros())]
 
     def cost_jacobian(self, compiled: bool) -> tuple[ca.Function, np.ndarray]:
@@ -148,7 +148,7 @@ class IntervalKernels:
         S, G, Xi, h, z = self.symbols()
         weights = ca.SX.sym("weights", 3)
         grad = ca.jacobian(self._weighted(self.function(S, G, Xi, h), weights), z)  # 1 x nz, sparse
-        self._sparsity["interval_cost_jacobian"] = tuple(np.asarray(a) for a in grad.sparsity().get_triplet())
+        self._sparsity["interval_cost_jacobian"] = tuple(_read_only(a) for a in grad.sparsity().get_triplet())
         return [S, G, Xi, h, weights], [ca.vertcat(*grad.nonzeros())]
 
     def cost_gradient(self, compiled: bool) -> ca.Function:
@@ -173,5 +173,12 @@ class IntervalKernels:
         outputs = self.function(S, G, Xi, h)
         lag = ca.dot(lam, outputs[0]) + self._weighted(outputs, weights)
         H = ca.triu(ca.hessian(lag, z)[0])
-        self._sparsity["interval_hessian"] = tuple(np.asarray(a) for a in H.sparsity().get_triplet())
+        self._sparsity["interval_hessian"] = tuple(_read_only(a) for a in H.sparsity().get_triplet())
         return [S, G, Xi, h, lam, weights], [ca.vertcat(*H.nonzeros())]
+
+
+def _read_only(values: object) -> np.ndarray:
+    """An index array that the meshes sharing it cannot change."""
+    out = np.array(values)
+    out.flags.writeable = False
+    return out

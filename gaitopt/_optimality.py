@@ -2,7 +2,7 @@
 
 IPOPT returns local minima. The planner's global search (:mod:`gaitopt._search`) solves
 every candidate loop cheaply on a coarse mesh and refines the best few (for the efficiency
-objective: every distinct forward loop on half the mesh, its distinct optima on the full mesh; for the displacement, every loop within
+objective: every distinct forward loop on half the mesh, its distinct optima within 10% of the best on the full mesh; for the displacement, every loop within
 an energy budget and its best-ranked loops under a rate bound alone); the evidence records how many distinct
 local optima it met and their energies (or maximised values), so a user can see how
 contested the answer was, and, where the symmetric counterparts of the target were

@@ -113,7 +113,7 @@ COARSE_OPTIONS: dict[str, Any] = {
     "max_iter": 100,
 }
 DISTINCT_RTOL = 1e-3  # coarse optima closer than this in energy are taken as the same minimum
-REFINE_WITHIN = 0.10  # coarse optima more than 10% above the best are not refined
+REFINE_WITHIN = 0.10  # coarse optima more than 10% worse than the best are not refined (the screen's, the half mesh's)
 
 
 @dataclass(frozen=True)
@@ -124,7 +124,7 @@ class Screened:
 
     label: str
     objective: float
-    gait: Gait  # on the coarse mesh, not verified
+    gait: Gait  # on the coarse (or half) mesh, not verified
 
     @property
     def run_label(self) -> str:
@@ -215,7 +215,7 @@ def every_loop(
     tuple
         The runs on ``full``, in the order of their optima on the half mesh, best first; and
         the half mesh's distinct optima that were not re-solved (their objectives per cycle,
-        best first), for the optimality evidence.
+        best first), for the optimality evidence (none when every loop was solved on ``full``).
     """
     s0 = half.problem.nominal_start
     found = half.run_all([(loop.label, half.guess_from_loop(loop, s0)) for loop in loops], half.transcription.parameters(g_c))
@@ -225,8 +225,9 @@ def every_loop(
     solver = full.refine_solver if full.refine_differs else full.solver
     p = full.transcription.parameters(g_c)
     attempts = [full.run(solver, f"{a.label} (half mesh)", full.guess_from_gait(half.sketch(a)), p) for a in near]
-    if not any(a.converged for a in attempts):
+    if not any(a.converged for a in attempts):  # every loop on the full mesh: nothing is left unsolved there
         attempts += full.run_all([(loop.label, full.guess_from_loop(loop, s0)) for loop in loops], p)
+        skipped = []
     return attempts, skipped
 
 

@@ -1022,8 +1022,9 @@ class Planner:
             )
             values = _search.distinct([answer.objective] + [r.objective for r in others], key=float)
             # the half mesh's optima that were not re-solved (_search.every_loop), unless one is an optimum found above
+            # (within the screen's 1% between meshes, as for the energy's coarse minima below)
             coarse = [f.objective for f in (screened[0] if screened is not None else [])
-                      if all(abs(f.objective - v) > _search.DISTINCT_RTOL * abs(v) for v in values)]
+                      if all(abs(f.objective - v) > _search.REFINE_WITHIN / 10 * abs(v) for v in values)]
             values = [-values[0]] + sorted((-v for v in values[1:]), reverse=True) + sorted((-v for v in coarse), reverse=True)
             searched = Search.GROWTH if self.options.search is Search.GROWTH else Search.SCREEN
             label = searched.value if screened is not None else "warm start" if any(r.label == "warm start" for r in runs) else Search.NONE.value

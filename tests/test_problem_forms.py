@@ -278,12 +278,15 @@ def test_a_grown_gait_verified_on_no_mesh_leaves_the_answer_to_the_searchs_best(
     assert stuck.optimality.unverified and all(r.intervals <= 40 for r in stuck.solver.runs)
 
 
-def test_every_loop_is_solved_on_half_the_mesh_and_each_distinct_optimum_on_the_full_mesh():
+def test_every_loop_is_solved_on_half_the_mesh_and_each_distinct_optimum_on_the_full_mesh(monkeypatch):
     """The efficiency's search: the loops on N/2 = 20 intervals; each distinct optimum there (0.1%)
     within 10% of the best re-solved on N = 40 from its gait, into the same optimum (within the half
     mesh's discretisation error, here < 3%); the answer the best of them; the optima further below
-    reported as half-mesh values. A mesh below 24 intervals is not halved."""
+    reported as half-mesh values (here within 5%, so that some are skipped whatever the rounding:
+    sliding's free start has optima 1.3-1.4% and 9.8-10.5% below the best). A mesh below 24 intervals is not halved."""
     from gaitopt import _guesses as guesses, _search
+
+    monkeypatch.setattr(_search, "REFINE_WITHIN", 0.05)
 
     planner = Planner(models.sliding(), objective="efficiency", direction=FORWARD, transverse="zero")
     pb, full = planner.problem, planner._base
@@ -294,7 +297,7 @@ def test_every_loop_is_solved_on_half_the_mesh_and_each_distinct_optimum_on_the_
     optima = _search.distinct(sorted(on_half, key=lambda a: a.objective), key=lambda a: a.objective)
     runs, skipped = _search.every_loop(half, full, loops, np.zeros(3))
     near = [a for a in optima if a.objective <= optima[0].objective * (1 - _search.REFINE_WITHIN)]  # efficiencies > 0: f < 0
-    assert len(loops) >= 4 and 1 <= len(optima) < len(loops) and len(runs) == len(near) and skipped  # sliding's free start: one 10.6% below
+    assert len(loops) >= 4 and 1 <= len(optima) < len(loops) and len(runs) == len(near) and skipped
     for coarse, fine in zip(near, runs):
         assert fine.converged and fine.label == f"{coarse.label} (half mesh)"
         assert fine.objective == pytest.approx(coarse.objective, rel=0.03)
