@@ -140,7 +140,8 @@ class IntervalKernels:
         return [S, G, Xi, h], [ca.vertcat(*J.nonzeros())]
 
     def cost_jacobian(self, compiled: bool) -> tuple[ca.Function, np.ndarray]:
-        """The weighted costs' gradient in ``z`` as a sparse row: its nonzeros (inputs ``S, G, Xi, h, weights``) and their columns."""
+        """The weighted costs' gradient in ``z`` as a sparse row: its nonzeros (inputs ``S, G, Xi, h, weights``) and their columns
+        (the objective's gradient and the energy rows' Jacobian, with their own weights)."""
         f = self._function("interval_cost_jacobian", compiled, self._cost_jacobian)
         return f, self._sparsity["interval_cost_jacobian"][1]
 
@@ -150,15 +151,6 @@ class IntervalKernels:
         grad = ca.jacobian(self._weighted(self.function(S, G, Xi, h), weights), z)  # 1 x nz, sparse
         self._sparsity["interval_cost_jacobian"] = tuple(_read_only(a) for a in grad.sparsity().get_triplet())
         return [S, G, Xi, h, weights], [ca.vertcat(*grad.nonzeros())]
-
-    def cost_gradient(self, compiled: bool) -> ca.Function:
-        """The weighted costs' dense gradient in ``z`` (inputs ``S, G, Xi, h, weights``)."""
-        return self._function("interval_gradient", compiled, self._cost_gradient)
-
-    def _cost_gradient(self) -> tuple[list[ca.SX], list[ca.SX]]:
-        S, G, Xi, h, z = self.symbols()
-        weights = ca.SX.sym("weights", 3)
-        return [S, G, Xi, h, weights], [ca.gradient(self._weighted(self.function(S, G, Xi, h), weights), z)]
 
     def lagrangian_hessian(self, compiled: bool) -> tuple[ca.Function, np.ndarray, np.ndarray]:
         """The upper triangle of the Hessian in ``z`` of ``lam . residuals + weights . costs``:

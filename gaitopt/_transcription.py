@@ -397,26 +397,27 @@ class Transcription:
         return w, p, self._terminal(g_final, w, p[L.n_p - 1])
 
     def gradient_function(self) -> ca.Function | None:
-        """Objective and its gradient, from one interval's weighted costs (None when T is free)."""
+        """Objective and its gradient, from one interval's weighted costs (None when T is free).
+
+        The interval's gradient is the energy rows' one (:meth:`_energy_rows_jacobian`), with the
+        objective's cost weights: its nonzeros, mapped and scattered into a column.
+        """
         pb, L = self.problem, self.layout
         if pb.free_duration:
             return None
         N = L.intervals
-        local = self.kernels.cost_gradient(self.compiled)
+        local, entries = self.kernels.cost_jacobian(self.compiled)
         to_global = self._local_to_global()
-        index = np.concatenate([to_global(np.arange(local.size1_out(0)), k) for k in range(N)])
-        order = np.argsort(index)  # every variable belongs to exactly one interval
+        index = np.concatenate([to_global(entries, k) for k in range(N)])  # every variable belongs to one interval
+        sparsity, order = _ccs(index, np.zeros(index.size, dtype=int), L.n_x, 1)
         w = ca.MX.sym("x", L.n_x)
         p = ca.MX.sym("p", L.n_p)
         blocks = local.map(N, *_PARALLEL)(*self._mx_blocks(w), self._H, ca.repmat(self._cost_weights(p[L.n_p - 1]), 1, N))
-        # The interval variables come first; the free start shape and duration (if any) do not
-        # enter the objective here. IPOPT takes the gradient's nonzeros as a dense vector, so
-        # it must be structurally dense.
-        grad = ca.vertcat(ca.vec(blocks)[order.tolist()], ca.MX(L.n_x - index.size, 1))
+        grad = ca.MX(sparsity, ca.vec(blocks)[order])
         if not pb.needs_target:
             wt, pt, term = self._terminal_function()
             grad = grad + ca.Function("terminal_gradient", [wt, pt], [ca.gradient(term, wt)])(w, p)
-        grad = ca.densify(grad)
+        grad = ca.densify(grad)  # IPOPT takes the gradient's nonzeros as a dense vector
         return ca.Function("objective_gradient", [w, p], [self.nlp_f(w, p), grad], ["x", "p"], ["f", "grad_f_x"])
 
     def hessian_function(self) -> ca.Function | None:
