@@ -6,6 +6,7 @@ import argparse
 import os
 import sys
 import textwrap
+from dataclasses import replace
 from pathlib import Path
 from typing import Any, Sequence, TextIO
 
@@ -20,7 +21,7 @@ from .gait import Gait, rounding_noise_to_zero
 from .limits import MAX_DPI, MAX_SHAPE_GRID, check_limit, check_model_scales
 from .options import DEFAULT_ENERGY_TOLERANCE, DEFAULT_TOLERANCE, Search
 from .problem import default_start
-from .verification import DEFAULT_ATOL, DEFAULT_RTOL
+from .verification import DEFAULT_ATOL, DEFAULT_RTOL, verify
 from ._arithmetic import parse_number
 
 EPILOG_MODELS = "example:\n  gaitopt models"
@@ -35,7 +36,10 @@ EPILOG_PLAN = (
     "  gaitopt plan problems/purcell_most_efficient.toml      (also fastest, free-stroke and [prescribed] gaits)\n"
     "exit code 0 when the gait is found and verified, 1 when planning fails, 2 for bad input"
 )
-EPILOG_SHOW = "examples:\n  gaitopt show lateral.json --plot lateral.png\n  gaitopt show lateral.json --animate lateral.gif\n"
+EPILOG_SHOW = (
+    "examples:\n  gaitopt show lateral.json --plot lateral.png\n  gaitopt show lateral.json --animate lateral.gif\n"
+    "the summary's verification is done afresh (as gaitopt verify), not read from the file"
+)
 EPILOG_VERIFY = (
     "examples:\n  gaitopt verify lateral.json\n  gaitopt verify lateral.json --flow stokes --radius 0.02\n"
     "exit code 0 when the gait passes (always for --flow stokes, a comparison), 1 when it does not, 2 for bad input"
@@ -224,6 +228,8 @@ def _cmd_show(args: argparse.Namespace) -> int:
         raise InputError("gaitopt show writes a figure: give --plot PNG, --animate GIF, or both")
     check_outputs(_figure_outputs(args), inputs=[args.gait])
     gait = Gait.load(args.gait)
+    # the file's numbers are data: its summary reports a fresh verification, not the stored record
+    gait = replace(gait, verification=verify(gait, **_recheck_tolerances(gait)))
     written = _write_figures(gait, args.plot, args.animate)
     print(gait.summary())
     for path in written:
@@ -237,8 +243,10 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
     problem = load_problem(args.file)
     check_limit("threads", check_integer("--threads", args.threads, 1), where="--threads")
-    if args.search is not None and problem.prescribed is not None:
-        raise InputError(f"--search is for planned gaits; {problem.path} simulates a [prescribed] gait")
+    if problem.prescribed is not None:
+        for flag, given in (("--search", args.search is not None), ("--threads", args.threads != 1)):
+            if given:
+                raise InputError(f"{flag} is for planned gaits; {problem.path} simulates a [prescribed] gait")
     check_outputs([("--json", args.json, None), *_figure_outputs(args)], inputs=[args.file])
     live = not args.quiet and problem.prescribed is None and args.threads == 1  # a prescribed gait runs no IPOPT; threads report no progress
     if not args.quiet:
@@ -248,7 +256,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     interrupted = False
     try:
         overrides: dict[str, Any] = {} if progress is None else {"progress": progress}
-        if args.threads != 1 and problem.prescribed is None:
+        if args.threads != 1:
             overrides["threads"] = args.threads
         if args.search is not None:
             overrides["search"] = args.search
@@ -344,32 +352,36 @@ class _StartProgress:
             self._finish(*self.last, interrupted=interrupted)
 
 
-def _cmd_verify(args: argparse.Namespace) -> int:
-    from .gait import Gait
-    from .verification import verify
+def _recheck_tolerances(gait: Any, rtol: float | None = None, atol: float | None = None, tolerance: float | None = None) -> dict[str, float]:
+    """The RFT re-verification's tolerances of a loaded gait: those given, else its record's.
 
+    By default the integrator tolerances the gait was verified with when it was made (its
+    record), so a prescribed gait simulated with tighter ones is integrated as it was; the
+    accepted errors are the record's only where they are stricter than the defaults (an
+    edited or loosely verified file does not loosen the check).
+    """
+    saved = gait.verification
+    return {
+        "rtol": rtol if rtol is not None else saved.rtol if saved is not None else DEFAULT_RTOL,
+        "atol": atol if atol is not None else saved.atol if saved is not None else DEFAULT_ATOL,
+        "tolerance": tolerance if tolerance is not None else min(saved.tolerance, DEFAULT_TOLERANCE) if saved is not None else DEFAULT_TOLERANCE,
+        "energy_tolerance": min(saved.energy_tolerance, DEFAULT_ENERGY_TOLERANCE) if saved is not None else DEFAULT_ENERGY_TOLERANCE,
+    }
+
+
+def _cmd_verify(args: argparse.Namespace) -> int:
     radius = None if args.radius is None else parse_number(args.radius, name="--radius")
     if (args.flow == "stokes") != (radius is not None):  # verify() would name its keywords, not these flags
         raise InputError("--flow stokes needs --radius R (the filament radius, in model length units)" if radius is None
                          else "--radius applies only to --flow stokes")
     gait = Gait.load(args.gait)
-    # By default the integrator tolerances the gait was verified with when it was made (its
-    # record), so a prescribed gait simulated with tighter ones is integrated as it was; the
-    # accepted errors are the record's only where they are stricter than the defaults (an
-    # edited or loosely verified file does not loosen the check).
     chosen: dict[str, float] = {}
     if args.flow == "stokes":  # the Stokes comparison has its own discretisation and no pass/fail tolerance
         given = [f"--{k}" for k in ("rtol", "atol", "tolerance") if getattr(args, k) is not None]
         if given:
             raise InputError(f"{', '.join(given)} applies only to --flow rft (the Stokes comparison reports its own discretisation errors)")
     else:
-        saved = gait.verification
-        chosen = {
-            "rtol": args.rtol if args.rtol is not None else saved.rtol if saved is not None else DEFAULT_RTOL,
-            "atol": args.atol if args.atol is not None else saved.atol if saved is not None else DEFAULT_ATOL,
-            "tolerance": args.tolerance if args.tolerance is not None else min(saved.tolerance, DEFAULT_TOLERANCE) if saved is not None else DEFAULT_TOLERANCE,
-            "energy_tolerance": min(saved.energy_tolerance, DEFAULT_ENERGY_TOLERANCE) if saved is not None else DEFAULT_ENERGY_TOLERANCE,
-        }
+        chosen = _recheck_tolerances(gait, args.rtol, args.atol, args.tolerance)
     v = verify(gait, flow=args.flow, radius=radius, **chosen)
     print(f"{gait.title()}, {gait.cycles} cycle(s)")
     if isinstance(v, FlowComparison):

@@ -20,7 +20,7 @@ from ._collocation import basis
 from ._optimality import OptimalityEvidence
 from .errors import InputError
 from .options import DEFAULT_ENERGY_TOLERANCE
-from .problem import TARGET_FREE_OBJECTIVES, unit_weights
+from .problem import TARGET_FREE_OBJECTIVES, checked_direction, unit_weights
 
 FORMAT = "gaitopt.gait/2"
 PRESCRIBED_OBJECTIVE = "prescribed"  # the objective of a user-given gait (gaitopt.simulate_gait)
@@ -304,8 +304,10 @@ class SolverReport:
             The dictionary.
         """
         runs = tuple(StartReport(**r) for r in data["runs"])
-        refined = data.get("refined_from")
-        return cls(runs, int(data["chosen"]), float(data["build_time"]), float(data["solve_time"]), None if refined is None else int(refined))
+        chosen, refined = data["chosen"], data.get("refined_from")
+        if isinstance(chosen, bool) or not isinstance(chosen, int) or not 0 <= chosen < len(runs):
+            raise InputError(f"gait key 'solver.chosen' must be an integer in 0..{len(runs) - 1} (an index into its {len(runs)} runs), got {chosen!r}")
+        return cls(runs, chosen, float(data["build_time"]), float(data["solve_time"]), None if refined is None else int(refined))
 
 
 @dataclass(frozen=True, eq=False)
@@ -451,10 +453,7 @@ class Gait:
         if w is None:
             d = float(np.hypot(g[0], g[1]))
         else:
-            w = np.asarray(w, dtype=float).reshape(-1)
-            if w.shape != (3,) or not np.all(np.isfinite(w)) or not np.any(w != 0):
-                raise InputError(f"direction must be 3 finite weights on (x, y, theta), not all zero, got {direction!r}")
-            d = float(unit_weights(w) @ g)
+            d = float(unit_weights(checked_direction(w)) @ g)
         if abs(d) <= self._pose_resolution():
             return 0.0
         e = self.energy_per_cycle
@@ -730,8 +729,10 @@ class Gait:
                 lines.append(f"  bounds        {v.bounds_note()}")
         r = self.solver
         if r is not None:
-            objs = r.start_objectives
-            spread = f"; objectives of converged starts {min(objs):.4g} .. {max(objs):.4g}" if len(objs) > 1 else ""
+            objs, what = r.start_objectives, "objectives"
+            if self.objective in TARGET_FREE_OBJECTIVES:  # the NLP minimises minus the maximised quantity
+                objs, what = [-o for o in objs], f"{self.objective} values"
+            spread = f"; {what} of converged starts {min(objs):.4g} .. {max(objs):.4g}" if len(objs) > 1 else ""
             lines.append(
                 f"  solver        {r.iterations} IPOPT iterations; starts {r.starts}, converged {r.converged}"
                 f"{spread}; N = {self.intervals}, d = {self.degree}; build {r.build_time:.3f} s, solve {r.solve_time:.3f} s"
@@ -913,7 +914,9 @@ def check_gait_dict(data: Any, swimmer: Swimmer | None = None) -> dict[str, Any]
     else:
         mesh = _array(data, "mesh", (intervals + 1,))
         if mesh[0] != 0.0 or mesh[-1] != 1.0 or np.any(np.diff(mesh) <= 0):
-            raise InputError(f"gait key 'mesh' must increase from 0 to 1, got {mesh.tolist()}")
+            bad = int(np.argmax(np.diff(mesh) <= 0)) if np.any(np.diff(mesh) <= 0) else None
+            where = f"mesh[{bad}] = {mesh[bad]:g} is followed by {mesh[bad + 1]:g}" if bad is not None else f"it runs from {mesh[0]:g} to {mesh[-1]:g}"
+            raise InputError(f"gait key 'mesh' must increase from 0 to 1 ({intervals + 1} values); {where}")
     if fmt in _OLD_FORMATS and not isinstance(data.get("stats", {}), Mapping):
         raise InputError(f"gait key 'stats' must be an object, got {data['stats']!r}")
     regularization = data.get("regularization", "none")
@@ -935,12 +938,21 @@ def check_gait_dict(data: Any, swimmer: Swimmer | None = None) -> dict[str, Any]
         # saved before evidence said what it holds: the negated maximised values, in that order
         values = tuple(-v for v in optimality.energies)
         optimality = replace(optimality, energies=values, quantity=str(data["objective"]))
-    return dict(
+    return _checked_form(dict(
         swimmer=swimmer, target=target, cycles=cycles, duration=duration, objective=data["objective"], status=data["status"],
         energy=energy, effort=effort, intervals=intervals, degree=degree, scheme=data["scheme"], node_shapes=node_shapes,
         node_poses=node_poses, mesh=mesh, verification=ver, solver=solver, regularization=regularization,
         regularization_weight=weight, optimality=optimality, **_form_fields(data, swimmer.n_shape),
-    )
+    ))
+
+
+def _checked_form(fields: dict[str, Any]) -> dict[str, Any]:
+    """``fields`` of a gait file, refused where they combine as no problem does (as :func:`gaitopt.problem.make_problem`)."""
+    if fields["objective"] == "efficiency" and not fields["periodic"]:
+        raise InputError("gait key 'periodic' is false, but objective 'efficiency' is for periodic gaits only (a free stroke maximises the displacement)")
+    if not fields["periodic"] and fields["cycles"] != 1:
+        raise InputError(f"gait key 'periodic' is false, but 'cycles' is {fields['cycles']}: a free stroke is one horizon (cycles 1)")
+    return fields
 
 
 def _optional_record(data: Mapping[str, Any], key: str, build: Any) -> Any:
@@ -950,6 +962,8 @@ def _optional_record(data: Mapping[str, Any], key: str, build: Any) -> Any:
         return None
     try:
         return build(value)
+    except InputError:  # already names the key and what is accepted
+        raise
     except (TypeError, ValueError, KeyError, AttributeError) as exc:
         raise InputError(f"gait key {key!r} is malformed: {exc!r}") from None
 

@@ -181,8 +181,11 @@ def _shape_function(
     if isinstance(source, str):
         raise InputError("shapes must be a callable, Fourier coefficients or sampled points; a string is never evaluated")
     samples = real_array("shapes", source, f"a callable, Fourier coefficients or an (m, {n}) array of sampled shapes")
-    if samples.ndim != 2 or samples.shape[1] != n or samples.shape[0] < 3 or not np.all(np.isfinite(samples)):
+    if samples.ndim != 2 or samples.shape[1] != n or samples.shape[0] < 3:
         raise InputError(f"sampled shapes must be a finite (m, {n}) array with m >= 3 ({', '.join(sw.shape_names)}), got shape {samples.shape}")
+    if not np.all(np.isfinite(samples)):
+        row, col = (int(i[0]) for i in np.nonzero(~np.isfinite(samples)))
+        raise InputError(f"sampled shapes must be finite numbers: sample {row} has {sw.shape_names[col]} = {samples[row, col]}")
     t = None if times is None else _sample_times(times, samples.shape[0], duration)
     if periodic:
         gap = float(np.max(np.abs(samples[-1] - samples[0])))

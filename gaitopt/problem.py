@@ -430,12 +430,7 @@ def _problem_form(
     if direction is not None:
         if not target_free:
             raise InputError(f"direction is for the displacement and efficiency objectives, not {objective!r} (which takes a target)")
-        w = real_array("direction", direction, "3 weights on (x, y, theta) or None").reshape(-1)
-        if w.shape != (3,) or not np.all(np.isfinite(w)):
-            raise InputError(f"direction must be 3 finite weights on (x, y, theta) or None, got {direction!r}")
-        if not np.any(w != 0):
-            raise InputError("direction must not be all zero: give the weights on (x, y, theta) of the displacement to maximise")
-        w = unit_weights(w)  # d (and the efficiency) do not scale with them
+        w = unit_weights(checked_direction(direction, "or None"))  # d (and the efficiency) do not scale with them
         w.setflags(write=False)
     if transverse == "zero" and not target_free:
         raise InputError(f"transverse='zero' is for the displacement and efficiency objectives, not {objective!r} (its target fixes every component)")
@@ -462,7 +457,7 @@ def _problem_form(
     end_kind, end_shape = EndCondition.START, None
     if periodic:
         if end is not None:
-            raise InputError(f"end is for free strokes (periodic=False); a periodic gait ends at its start shape, got end={end!r}")
+            raise InputError(f"end is for free strokes (periodic=False); a periodic gait ends at its start shape, got end={_shown(end)}")
     else:
         if cycles != 1:
             raise InputError(f"a free stroke (periodic=False) is one horizon: cycles must be 1, got {cycles}")
@@ -503,6 +498,42 @@ def validate_target(target: Any) -> np.ndarray:
     if g.shape != (3,) or not np.all(np.isfinite(g)):
         raise InputError(f"target must be 3 finite numbers (x, y, theta), got {target!r}")
     return g
+
+
+def _shown(value: Any) -> str:
+    """``value`` for a message: a sequence of numbers as plain floats (no ``np.float64(...)``)."""
+    if isinstance(value, (tuple, list, np.ndarray)):
+        try:
+            return repr(tuple(float(v) for v in np.asarray(value, dtype=float).ravel()))
+        except (TypeError, ValueError):
+            pass
+    return repr(value)
+
+
+def checked_direction(direction: Any, alternative: str = "") -> np.ndarray:
+    """Direction weights ``w`` on ``(x, y, theta)`` as a float array: 3 finite numbers, not all zero.
+
+    Parameters
+    ----------
+    direction
+        The weights given.
+    alternative
+        What else the caller accepts, for the message (e.g. ``"or None"``).
+
+    Raises
+    ------
+    InputError
+        Anything but 3 finite real numbers in one row (the message names the value), or all zero.
+    """
+    accepted = f"3 finite weights on (x, y, theta){' ' + alternative if alternative else ''}"
+    w = real_array("direction", direction, accepted)
+    if w.shape != (3,):
+        raise InputError(f"direction must be {accepted}, got {direction!r} (shape {w.shape})")
+    if not np.all(np.isfinite(w)):
+        raise InputError(f"direction must be {accepted}, got {direction!r}")
+    if not np.any(w != 0):
+        raise InputError("direction must not be all zero: give the weights on (x, y, theta) of the displacement to maximise")
+    return w
 
 
 def unit_weights(w: np.ndarray) -> np.ndarray:

@@ -109,10 +109,10 @@ def test_the_documented_size_limits_hold_for_the_api(option, value):
 @pytest.mark.parametrize(
     "build, message",
     [
-        (lambda sw: Planner(sw, objective="displacement", max_rate=2.0, direction=np.array([1 + 1j, 0, 0])), "direction must be 3 weights"),
-        (lambda sw: Planner(sw, objective="displacement", max_rate=2.0, direction=["1", "0", "0"]), "direction must be 3 weights"),
-        (lambda sw: Planner(sw, objective="displacement", max_rate=2.0, direction=[True, False, False]), "direction must be 3 weights"),
-        (lambda sw: Planner(sw, objective="displacement", max_rate=2.0, direction=[1.0, True, 0]), "direction must be 3 weights"),  # upcast by numpy
+        (lambda sw: Planner(sw, objective="displacement", max_rate=2.0, direction=np.array([1 + 1j, 0, 0])), "direction must be 3 finite weights on \\(x, y, theta\\) or None, got"),
+        (lambda sw: Planner(sw, objective="displacement", max_rate=2.0, direction=["1", "0", "0"]), "direction must be 3 finite weights on \\(x, y, theta\\) or None, got"),
+        (lambda sw: Planner(sw, objective="displacement", max_rate=2.0, direction=[True, False, False]), "direction must be 3 finite weights on \\(x, y, theta\\) or None, got"),
+        (lambda sw: Planner(sw, objective="displacement", max_rate=2.0, direction=[1.0, True, 0]), "direction must be 3 finite weights on \\(x, y, theta\\) or None, got"),  # upcast by numpy
         (lambda sw: Planner(sw, start=["0.1", "0"]), "start must be 2 numbers"),
         (lambda sw: Planner(sw, objective="displacement", direction=(1, 0, 0), max_energy=True), "max_energy must be a positive number"),
         (lambda sw: Planner(sw, objective="displacement", direction=(1, 0, 0), max_energy="2"), "max_energy must be a positive number"),

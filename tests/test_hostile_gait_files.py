@@ -96,6 +96,12 @@ BAD_VALUES = [
     ("verification", ("loop_closure", 0.5), "'verification' is malformed: passed is true, but loop_closure 0.5 > "),
     ("verification", ("energy_error", math.nan), "'verification' is malformed: passed is true, but energy_error nan > "),
     ("duration", 1e-300, "gait key 'duration' = 1e-300 is outside [1e-06, 1e+06]"),
+    # session 21's hostile user: an edited index of the run that gave the gait raised a bare IndexError in `gaitopt show`
+    ("solver", ("chosen", 99), "gait key 'solver.chosen' must be an integer in 0..0 (an index into its 1 runs), got 99"),
+    ("solver", ("chosen", -1), "'solver.chosen' must be an integer in 0..0"),
+    ("solver", ("chosen", 0.5), "'solver.chosen' must be an integer in 0..0"),
+    ("solver", ("chosen", "0"), "'solver.chosen' must be an integer in 0..0 (an index into its 1 runs), got '0'"),
+    ("solver", ("chosen", True), "'solver.chosen' must be an integer in 0..0"),
 ]
 
 
@@ -111,7 +117,7 @@ def test_a_bad_value_is_named(saved, tmp_path, capsys, key, value, message):
         value = [0.0, math.nan] + data[key][2:]
     elif value == "decreasing":
         value = data[key][::-1]
-    elif key == "verification" and isinstance(value, tuple):
+    elif key in ("verification", "solver") and isinstance(value, tuple):
         value = {**data[key], value[0]: value[1]}
     path = dump(tmp_path, changed(data, key, value))
     with pytest.raises(errors.InputError) as info:
@@ -245,3 +251,34 @@ def test_show_refuses_a_gait_far_beyond_its_bounds_before_drawing(saved, tmp_pat
     for figure in (plot.time_series, plot.trajectory, plot.shape_loop):  # every figure of a gait refuses it alike
         with pytest.raises(errors.InputError, match="cannot draw the gait"):
             figure(far)
+
+
+def test_an_unsorted_mesh_is_named_by_its_first_step_back(saved, tmp_path):
+    data = json.loads(json.dumps(saved))
+    data["mesh"][3], data["mesh"][4] = data["mesh"][4], data["mesh"][3]
+    with pytest.raises(errors.InputError, match=r"'mesh' must increase from 0 to 1 \(13 values\); mesh\[3\] = 0.333333 is followed by 0.25$"):
+        Gait.load(dump(tmp_path, data))
+
+
+def test_show_verifies_the_gait_afresh(saved, tmp_path, capsys):
+    """`gaitopt show` printed "verified" from the file's own record, also for a gait whose stored energy was edited."""
+    data = json.loads(json.dumps(saved))
+    assert data["verification"]["passed"]
+    edited = dump(tmp_path, changed(data, "energy", 2 * data["energy"]), "edited.json")
+    out = main_out(["show", edited, "--plot", tmp_path / "edited.png"], capsys, 0)
+    assert "NOT verified" in out and "energy rel. diff 5.0e-01" in out
+    out = main_out(["show", dump(tmp_path, data), "--plot", tmp_path / "g.png"], capsys, 0)
+    assert "\n  verified " in out
+
+
+@pytest.mark.parametrize(
+    "edits, message",
+    [
+        ({"objective": "efficiency", "periodic": False}, "'periodic' is false, but objective 'efficiency' is for periodic gaits only"),
+        ({"periodic": False, "cycles": 2}, "'periodic' is false, but 'cycles' is 2: a free stroke is one horizon"),
+    ],
+)
+def test_keys_that_no_problem_combines_are_refused(saved, tmp_path, edits, message):
+    """An efficiency "free stroke" loaded as one (session 21's hostile user); make_problem refuses both."""
+    with pytest.raises(errors.InputError, match=message):
+        Gait.load(dump(tmp_path, {**json.loads(json.dumps(saved)), **edits}))

@@ -109,6 +109,7 @@ def test_free_stroke_from_samples():
         (np.zeros((5, 2)) + np.linspace(0, 1, 5)[:, None], {}, errors.InputError, "not periodic"),
         (np.zeros((5, 2)), {"periodic": False, "cycles": 2}, errors.InputError, "cycles must be 1"),
         (np.zeros((5, 3)), {}, errors.InputError, r"\(m, 2\)"),
+        (np.array([[0.0, 0.0], [np.nan, 0.0], [0.0, 0.0]]), {}, errors.InputError, "sampled shapes must be finite numbers: sample 1 has alpha_1 = nan"),
         ("0.1*sin(t)", {}, errors.InputError, "never evaluated"),
         (lambda t: (0.0,), {}, errors.InputError, "2 finite numbers"),
         (lambda t: (0.0, 3.0 * np.sin(2 * np.pi * t)), {}, errors.ShapeBoundsError, "outside the model's bounds"),

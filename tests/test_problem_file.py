@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gaitopt import errors
+from gaitopt import Status, errors
 from gaitopt._arithmetic import parse_number
 from gaitopt.problem_file import load_problem, solve_problem
 
@@ -36,8 +36,12 @@ def test_shipped_problems_load_and_behave_as_declared(path):
             solve_problem(pb)
         assert "MEANT TO FAIL" in path.read_text()
         return
-    g = solve_problem(pb, starts=1)
-    assert g.succeeded and g.verification.pose_error_norm < 1e-6
+    if pb.prescribed is not None:  # simulated, not planned: no planner options, and its own status
+        g = solve_problem(pb)
+        assert g.status is Status.PRESCRIBED and g.verification.passed and g.verification.pose_error_norm < 1e-6
+    else:
+        g = solve_problem(pb, starts=1)
+        assert g.succeeded and g.verification.pose_error_norm < 1e-6
     # the whole dense trajectory keeps the shape bounds, its end too (a free stroke's end is no node)
     shapes = g.sample(np.linspace(0.0, g.cycles * g.duration, 2001))[0]
     lower = np.asarray(pb.planner_options.get("lower", pb.swimmer.lower), float)

@@ -46,6 +46,8 @@ def test_derivatives_of_the_new_forms_match_automatic_differentiation(name, opti
         ({"objective": "efficiency", "periodic": False}, "periodic gaits only"),
         ({"objective": "displacement", "direction": (0, 0, 0), "max_rate": 1.0}, "all zero"),
         ({"objective": "displacement", "direction": (1, 0)}, "3 finite weights"),
+        ({"objective": "displacement", "max_rate": 1.0, "direction": np.array([[1, 0, 0]])}, r"3 finite weights on \(x, y, theta\) or None, got .* \(shape \(1, 3\)\)"),
+        ({"objective": "displacement", "max_rate": 1.0, "direction": "x"}, "direction must be 3 finite weights on .* got 'x'"),
         ({"objective": "displacement"}, "keeps the displacement finite"),
         ({"periodic": False, "cycles": 2}, "cycles must be 1"),
         ({"objective": "energy", "direction": FORWARD}, "takes a target"),
@@ -53,6 +55,7 @@ def test_derivatives_of_the_new_forms_match_automatic_differentiation(name, opti
         ({"objective": "displacement", "max_rate": 1.0, "duration": (0.5, 2.0)}, "fixed duration"),
         ({"objective": "displacement", "max_rate": 1.0, "transverse": "pinned"}, "transverse must be"),
         ({"end": "free"}, "free strokes"),
+        ({"end": (1.0, np.float64(1.0))}, r"got end=\(1.0, 1.0\)$"),  # numbers as a user wrote them, not np.float64(1.0)
         ({"periodic": False, "end": "middle"}, "'free', 'start' or a shape"),
         ({"periodic": "no"}, "True or False"),
         ({"objective": "displacement", "max_energy": -1.0}, "max_energy"),
@@ -658,6 +661,8 @@ def test_the_cli_chooses_the_global_search_and_refuses_one_that_does_not_apply(t
     given.write_text(PURCELL + '[prescribed]\nduration = 1.0\nmean = [0, 0]\ncos = [[0.1, 0]]\nsin = [[0, 0.1]]\n')
     assert main(["plan", str(given), "--quiet", "--search", "screen"]) == 2
     assert "--search is for planned gaits" in capsys.readouterr().err
+    assert main(["plan", str(given), "--quiet", "--threads", "2"]) == 2  # it ran IPOPT in no thread, silently (session 21)
+    assert f"--threads is for planned gaits; {given} simulates a [prescribed] gait" in capsys.readouterr().err
 
 
 def test_problem_files_choose_the_global_search(tmp_path):
@@ -691,8 +696,23 @@ def test_direction_weights_are_normalised_so_the_efficiency_does_not_scale_with_
     d = g.cycle_displacement
     assert g.efficiency((1.0, 1.0, 0.0)) == pytest.approx((d[0] + d[1]) / np.sqrt(2) / np.sqrt(g.energy_per_cycle * g.duration))
     np.testing.assert_allclose(make_problem(models.purcell(), objective="efficiency", direction=(10.0, 0.0, 0.0)).direction, FORWARD)
-    with pytest.raises(errors.InputError, match="not all zero"):
+    with pytest.raises(errors.InputError, match="direction must not be all zero"):
         g.efficiency((0.0, 0.0, 0.0))
+    # session 21's hostile user: a string raised a bare ValueError, a mapping a TypeError, a wrong length blamed zeros
+    for bad, words in (("x", "got 'x'"), ({"x": 1}, "got {'x': 1}"), ((1, 0), r"got \(1, 0\) \(shape \(2,\)\)")):
+        with pytest.raises(errors.InputError, match=f"direction must be 3 finite weights on \\(x, y, theta\\), {words}"):
+            g.efficiency(bad)
+
+
+def test_the_summary_quotes_a_maximised_objective_of_each_start_with_its_own_sign(purcell_efficiency):
+    """The solver line listed the NLP's objectives, minus the efficiencies (session 21's hostile user)."""
+    from dataclasses import replace
+
+    from gaitopt.gait import SolverReport, StartReport
+
+    runs = tuple(StartReport(f"loop {k}", 40, "Solve_Succeeded", 30, -v, 0.0, True) for k, v in enumerate((0.0642, 0.0535)))
+    g = replace(purcell_efficiency, solver=SolverReport(runs, 0, 0.1, 1.0))
+    assert "; efficiency values of converged starts 0.0535 .. 0.0642; N = 40" in g.summary()
 
 
 @pytest.mark.parametrize(
