@@ -364,7 +364,7 @@ class Transcription:
         N = L.intervals
         local, entries = self.kernels.cost_jacobian(self.compiled)
         to_global = self._local_to_global()
-        cols = np.concatenate([to_global(entries, k) for k in range(N)])  # every variable belongs to one interval
+        cols = np.concatenate([to_global(entries, k) for k in range(N)])  # every interval variable belongs to one interval
         sparsity, order = _ccs(np.zeros(cols.size, dtype=int), cols, 1, L.n_x)
         mapped, blocks_in = local.map(N, *_PARALLEL), self._mx_blocks(w)
         T = p[L.n_p - 1]
@@ -408,7 +408,9 @@ class Transcription:
         N = L.intervals
         local, entries = self.kernels.cost_jacobian(self.compiled)
         to_global = self._local_to_global()
-        index = np.concatenate([to_global(entries, k) for k in range(N)])  # every variable belongs to one interval
+        # every interval variable belongs to one interval; the others (a free start shape, the
+        # lifted energy) are structural zeros here, densified below, the terminal term's aside
+        index = np.concatenate([to_global(entries, k) for k in range(N)])
         sparsity, order = _ccs(index, np.zeros(index.size, dtype=int), L.n_x, 1)
         w = ca.MX.sym("x", L.n_x)
         p = ca.MX.sym("p", L.n_p)

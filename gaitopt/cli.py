@@ -20,7 +20,7 @@ from .flow import Flow, FlowComparison
 from .gait import Gait, rounding_noise_to_zero
 from .limits import MAX_DPI, MAX_SHAPE_GRID, check_limit, check_model_scales
 from .options import DEFAULT_ENERGY_TOLERANCE, DEFAULT_TOLERANCE, Search
-from .problem import default_start
+from .problem import TARGET_FREE_OBJECTIVES, default_start
 from .verification import DEFAULT_ATOL, DEFAULT_RTOL, verify
 from ._arithmetic import parse_number
 
@@ -38,7 +38,7 @@ EPILOG_PLAN = (
 )
 EPILOG_SHOW = (
     "examples:\n  gaitopt show lateral.json --plot lateral.png\n  gaitopt show lateral.json --animate lateral.gif\n"
-    "the summary's verification is done afresh (as gaitopt verify), not read from the file"
+    "the summary's verification is done afresh (as gaitopt verify, over every cycle), not read from the file"
 )
 EPILOG_VERIFY = (
     "examples:\n  gaitopt verify lateral.json\n  gaitopt verify lateral.json --flow stokes --radius 0.02\n"
@@ -227,7 +227,10 @@ def _cmd_show(args: argparse.Namespace) -> int:
     if not (args.plot or args.animate):
         raise InputError("gaitopt show writes a figure: give --plot PNG, --animate GIF, or both")
     check_outputs(_figure_outputs(args), inputs=[args.gait])
+    from .plot import check_drawable
+
     gait = Gait.load(args.gait)
+    check_drawable(gait)  # before integrating a garbage iterate
     # the file's numbers are data: its summary reports a fresh verification, not the stored record
     gait = replace(gait, verification=verify(gait, **_recheck_tolerances(gait)))
     written = _write_figures(gait, args.plot, args.animate)
@@ -252,7 +255,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     if not args.quiet:
         verb = "simulating" if problem.prescribed is not None else "planning"
         print(f"{verb} {problem.path}: {problem.description or problem.model}", flush=True)
-    progress = _StartProgress(sys.stderr) if live else None
+    objective = problem.planner_options.get("objective", "energy")
+    progress = _StartProgress(sys.stderr, objective if objective in TARGET_FREE_OBJECTIVES else None) if live else None
     interrupted = False
     try:
         overrides: dict[str, Any] = {} if progress is None else {"progress": progress}
@@ -318,11 +322,14 @@ class _StartProgress:
 
     On a terminal the line of the running start is redrawn in place (carriage return) at
     every iteration; into a pipe or a file (like tqdm, by ``isatty``) only the finished
-    line of each start is written, so a log gets one short line per start.
+    line of each start is written, so a log gets one short line per start. ``maximised``: the
+    objective's name, for the displacement and efficiency, whose value is printed with its own
+    sign (IPOPT minimises minus it).
     """
 
-    def __init__(self, stream: TextIO) -> None:
+    def __init__(self, stream: TextIO, maximised: str | None = None) -> None:
         self.stream = stream
+        self.name, self.sign = (maximised, -1.0) if maximised else ("objective", 1.0)
         self.live = bool(getattr(stream, "isatty", lambda: False)())
         self.started = 0
         self.last: tuple[int, float, float] | None = None
@@ -333,7 +340,7 @@ class _StartProgress:
             self._finish(*self.last)
         self.last = (iteration, objective, violation)
         if self.live:
-            self._write(f"  start {self.started + 1}: IPOPT iteration {iteration:4d}  objective {objective:.6e}  "
+            self._write(f"  start {self.started + 1}: IPOPT iteration {iteration:4d}  {self.name} {self.sign * objective:.6e}  "
                         f"infeasibility {violation:.2e}", end="")
 
     def _write(self, line: str, end: str) -> None:
@@ -343,7 +350,7 @@ class _StartProgress:
 
     def _finish(self, iteration: int, objective: float, violation: float, interrupted: bool = False) -> None:
         what = f"interrupted after {iteration} IPOPT iterations" if interrupted else f"{iteration} IPOPT iterations"
-        self._write(f"  start {self.started + 1}: {what}, objective {objective:.6e}, infeasibility {violation:.2e}", end="\n")
+        self._write(f"  start {self.started + 1}: {what}, {self.name} {self.sign * objective:.6e}, infeasibility {violation:.2e}", end="\n")
         self.started, self.last, self.width = self.started + 1, None, 0
 
     def close(self, interrupted: bool = False) -> None:
@@ -352,7 +359,7 @@ class _StartProgress:
             self._finish(*self.last, interrupted=interrupted)
 
 
-def _recheck_tolerances(gait: Any, rtol: float | None = None, atol: float | None = None, tolerance: float | None = None) -> dict[str, float]:
+def _recheck_tolerances(gait: Gait, rtol: float | None = None, atol: float | None = None, tolerance: float | None = None) -> dict[str, float]:
     """The RFT re-verification's tolerances of a loaded gait: those given, else its record's.
 
     By default the integrator tolerances the gait was verified with when it was made (its

@@ -164,6 +164,9 @@ class Verification:
             for k in data if k not in ("pose_error", "passed", "integrator")
         }
         pose_error = tuple(_real({"pose_error": e}, "pose_error", where="verification field", allow_nan=True) for e in errors)
+        for k in ("rtol", "atol"):  # as verify() takes them (an edited record must not fail there, unnamed)
+            if k in numbers and not numbers[k] < 1:
+                raise InputError(f"verification field {k!r} must be in (0, 1), got {data[k]!r}")
         record = cls(**{**data, **numbers, "pose_error": pose_error})
         failed = record.exceeded()
         if record.passed and failed:  # a hand-edited or corrupted record; `gaitopt verify` re-checks the gait
@@ -204,6 +207,40 @@ class StartReport:
     objective: float
     constraint_violation: float
     converged: bool
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> "StartReport":
+        """Rebuild a run's report from its :func:`dataclasses.asdict` output, every field checked.
+
+        Parameters
+        ----------
+        data
+            The dictionary (one of a gait file's ``solver.runs``).
+
+        Raises
+        ------
+        InputError
+            A field of the wrong type (``KeyError``, ``TypeError``: one missing or unknown).
+        """
+        report = cls(**data)
+        kinds = {"label": str, "ipopt_status": str, "intervals": int, "iterations": int, "objective": float,
+                 "constraint_violation": float, "converged": bool}
+        for name, kind in kinds.items():
+            value = getattr(report, name)
+            if not _of_kind(value, kind):
+                what = {str: "a text", int: "an integer", float: "a number", bool: "true or false"}[kind]
+                raise InputError(f"gait key 'solver.runs' has {name} = {value!r}; it must be {what}")
+        return replace(report, intervals=int(report.intervals), iterations=int(report.iterations),
+                       objective=float(report.objective), constraint_violation=float(report.constraint_violation))
+
+
+def _of_kind(value: Any, kind: type) -> bool:
+    """Whether a JSON value is of ``kind``: a text, true/false, or a number (integral for ``int``; a bool is no number)."""
+    if kind in (str, bool):
+        return isinstance(value, kind)
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return False
+    return kind is float or float(value).is_integer()
 
 
 @dataclass(frozen=True)
@@ -303,11 +340,15 @@ class SolverReport:
         data
             The dictionary.
         """
-        runs = tuple(StartReport(**r) for r in data["runs"])
+        runs = tuple(StartReport.from_dict(r) for r in data["runs"])
+        if not runs:
+            raise InputError("gait key 'solver.runs' must list the IPOPT runs, got none")
         chosen, refined = data["chosen"], data.get("refined_from")
         if isinstance(chosen, bool) or not isinstance(chosen, int) or not 0 <= chosen < len(runs):
             raise InputError(f"gait key 'solver.chosen' must be an integer in 0..{len(runs) - 1} (an index into its {len(runs)} runs), got {chosen!r}")
-        return cls(runs, chosen, float(data["build_time"]), float(data["solve_time"]), None if refined is None else int(refined))
+        if refined is not None and (isinstance(refined, bool) or not isinstance(refined, int) or refined < 1):
+            raise InputError(f"gait key 'solver.refined_from' must be a number of intervals (a positive integer) or null, got {refined!r}")
+        return cls(runs, chosen, float(data["build_time"]), float(data["solve_time"]), refined)
 
 
 @dataclass(frozen=True, eq=False)
@@ -453,7 +494,7 @@ class Gait:
         if w is None:
             d = float(np.hypot(g[0], g[1]))
         else:
-            d = float(unit_weights(checked_direction(w)) @ g)
+            d = float(unit_weights(checked_direction(w, "or None")) @ g)
         if abs(d) <= self._pose_resolution():
             return 0.0
         e = self.energy_per_cycle
@@ -915,7 +956,7 @@ def check_gait_dict(data: Any, swimmer: Swimmer | None = None) -> dict[str, Any]
         mesh = _array(data, "mesh", (intervals + 1,))
         if mesh[0] != 0.0 or mesh[-1] != 1.0 or np.any(np.diff(mesh) <= 0):
             bad = int(np.argmax(np.diff(mesh) <= 0)) if np.any(np.diff(mesh) <= 0) else None
-            where = f"mesh[{bad}] = {mesh[bad]:g} is followed by {mesh[bad + 1]:g}" if bad is not None else f"it runs from {mesh[0]:g} to {mesh[-1]:g}"
+            where = f"mesh[{bad}] = {float(mesh[bad])!r} is followed by {float(mesh[bad + 1])!r}" if bad is not None else f"it runs from {float(mesh[0])!r} to {float(mesh[-1])!r}"
             raise InputError(f"gait key 'mesh' must increase from 0 to 1 ({intervals + 1} values); {where}")
     if fmt in _OLD_FORMATS and not isinstance(data.get("stats", {}), Mapping):
         raise InputError(f"gait key 'stats' must be an object, got {data['stats']!r}")
@@ -975,6 +1016,9 @@ def _form_fields(data: Mapping[str, Any], n: int) -> dict[str, Any]:
         raise InputError(f"gait key 'periodic' must be true or false, got {periodic!r}")
     end_shape = None if data.get("end_shape") is None else _array(data, "end_shape", (n,))
     direction = None if data.get("direction") is None else _array(data, "direction", (3,))
-    if direction is not None and not np.any(direction != 0):
-        raise InputError("gait file: direction must not be all zero (the weights on (x, y, theta) of its displacement objective)")
+    if direction is not None:
+        try:
+            checked_direction(direction, "or null")
+        except InputError as exc:
+            raise InputError(f"gait key {exc}") from None
     return {"periodic": periodic, "end_shape": end_shape, "direction": direction}

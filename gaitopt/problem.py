@@ -64,6 +64,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from enum import Enum
+import reprlib
 from typing import Any, Literal, Sequence, Union
 
 import numpy as np
@@ -501,17 +502,19 @@ def validate_target(target: Any) -> np.ndarray:
 
 
 def _shown(value: Any) -> str:
-    """``value`` for a message: a sequence of numbers as plain floats (no ``np.float64(...)``)."""
+    """``value`` for a message: an array-like as plain numbers (no ``np.float64(...)``), shortened."""
     if isinstance(value, (tuple, list, np.ndarray)):
         try:
-            return repr(tuple(float(v) for v in np.asarray(value, dtype=float).ravel()))
-        except (TypeError, ValueError):
+            value = np.asarray(value).tolist()
+        except ValueError:  # ragged
             pass
-    return repr(value)
+    return reprlib.repr(value)
 
 
 def checked_direction(direction: Any, alternative: str = "") -> np.ndarray:
-    """Direction weights ``w`` on ``(x, y, theta)`` as a float array: 3 finite numbers, not all zero.
+    """Direction weights ``w`` on ``(x, y, theta)`` as a flat float array: 3 finite numbers, not all zero.
+
+    A row or column of 3 is flattened, as a target is (:func:`validate_target`).
 
     Parameters
     ----------
@@ -523,16 +526,17 @@ def checked_direction(direction: Any, alternative: str = "") -> np.ndarray:
     Raises
     ------
     InputError
-        Anything but 3 finite real numbers in one row (the message names the value), or all zero.
+        Anything but 3 finite real numbers (the message names the value), or all zero.
     """
     accepted = f"3 finite weights on (x, y, theta){' ' + alternative if alternative else ''}"
     w = real_array("direction", direction, accepted)
-    if w.shape != (3,):
-        raise InputError(f"direction must be {accepted}, got {direction!r} (shape {w.shape})")
+    if w.size != 3:
+        raise InputError(f"direction must be {accepted}, got {_shown(direction)} (shape {w.shape})")
+    w = w.reshape(-1)
     if not np.all(np.isfinite(w)):
-        raise InputError(f"direction must be {accepted}, got {direction!r}")
+        raise InputError(f"direction must be {accepted}, got {_shown(direction)}")
     if not np.any(w != 0):
-        raise InputError("direction must not be all zero: give the weights on (x, y, theta) of the displacement to maximise")
+        raise InputError(f"direction must not be all zero: give the weights on (x, y, theta) of the displacement, got {_shown(direction)}")
     return w
 
 

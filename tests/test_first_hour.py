@@ -46,6 +46,15 @@ class _Terminal(io.StringIO):
         return True
 
 
+def test_progress_quotes_a_maximised_objective_with_its_own_sign():
+    """IPOPT minimises minus the efficiency; the progress line printed that negative number (session 21)."""
+    stream = io.StringIO()
+    progress = _StartProgress(stream, "efficiency")
+    progress(7, -0.0642, 1e-9)
+    progress.close()
+    assert stream.getvalue() == "  start 1: 7 IPOPT iterations, efficiency 6.420000e-02, infeasibility 1.00e-09\n"
+
+
 @pytest.mark.parametrize("stream", [io.StringIO(), _Terminal()])
 def test_progress_redraws_only_on_a_terminal(stream):
     progress = _StartProgress(stream)

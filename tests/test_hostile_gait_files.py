@@ -102,6 +102,12 @@ BAD_VALUES = [
     ("solver", ("chosen", 0.5), "'solver.chosen' must be an integer in 0..0"),
     ("solver", ("chosen", "0"), "'solver.chosen' must be an integer in 0..0 (an index into its 1 runs), got '0'"),
     ("solver", ("chosen", True), "'solver.chosen' must be an integer in 0..0"),
+    ("solver", ("runs", []), "gait key 'solver.runs' must list the IPOPT runs, got none"),
+    ("solver", ("refined_from", 2.5), "'solver.refined_from' must be a number of intervals (a positive integer) or null, got 2.5"),
+    ("solver", ("run", ("objective", "x")), "gait key 'solver.runs' has objective = 'x'; it must be a number"),
+    ("solver", ("run", ("iterations", 1.5)), "gait key 'solver.runs' has iterations = 1.5; it must be an integer"),
+    ("solver", ("run", ("converged", "yes")), "gait key 'solver.runs' has converged = 'yes'; it must be true or false"),
+    ("verification", ("rtol", 5.0), "'verification' is malformed: verification field 'rtol' must be in (0, 1), got 5.0"),
 ]
 
 
@@ -117,6 +123,8 @@ def test_a_bad_value_is_named(saved, tmp_path, capsys, key, value, message):
         value = [0.0, math.nan] + data[key][2:]
     elif value == "decreasing":
         value = data[key][::-1]
+    elif key == "solver" and isinstance(value, tuple) and value[0] == "run":  # a field of its first run
+        value = {**data[key], "runs": [{**data[key]["runs"][0], value[1][0]: value[1][1]}, *data[key]["runs"][1:]]}
     elif key in ("verification", "solver") and isinstance(value, tuple):
         value = {**data[key], value[0]: value[1]}
     path = dump(tmp_path, changed(data, key, value))
@@ -256,7 +264,7 @@ def test_show_refuses_a_gait_far_beyond_its_bounds_before_drawing(saved, tmp_pat
 def test_an_unsorted_mesh_is_named_by_its_first_step_back(saved, tmp_path):
     data = json.loads(json.dumps(saved))
     data["mesh"][3], data["mesh"][4] = data["mesh"][4], data["mesh"][3]
-    with pytest.raises(errors.InputError, match=r"'mesh' must increase from 0 to 1 \(13 values\); mesh\[3\] = 0.333333 is followed by 0.25$"):
+    with pytest.raises(errors.InputError, match=r"'mesh' must increase from 0 to 1 \(13 values\); mesh\[3\] = 0.3333333333333333 is followed by 0.25$"):
         Gait.load(dump(tmp_path, data))
 
 

@@ -46,7 +46,8 @@ def test_derivatives_of_the_new_forms_match_automatic_differentiation(name, opti
         ({"objective": "efficiency", "periodic": False}, "periodic gaits only"),
         ({"objective": "displacement", "direction": (0, 0, 0), "max_rate": 1.0}, "all zero"),
         ({"objective": "displacement", "direction": (1, 0)}, "3 finite weights"),
-        ({"objective": "displacement", "max_rate": 1.0, "direction": np.array([[1, 0, 0]])}, r"3 finite weights on \(x, y, theta\) or None, got .* \(shape \(1, 3\)\)"),
+        ({"objective": "displacement", "max_rate": 1.0, "direction": np.ones((2, 3))}, r"3 finite weights on \(x, y, theta\) or None, got \[\[1.0, 1.0, 1.0\], \[1.0, 1.0, 1.0\]\] \(shape \(2, 3\)\)"),
+        ({"objective": "displacement", "max_rate": 1.0, "direction": (np.float64(np.nan), 0, 0)}, r"or None, got \[nan, 0.0, 0.0\]$"),
         ({"objective": "displacement", "max_rate": 1.0, "direction": "x"}, "direction must be 3 finite weights on .* got 'x'"),
         ({"objective": "displacement"}, "keeps the displacement finite"),
         ({"periodic": False, "cycles": 2}, "cycles must be 1"),
@@ -55,7 +56,7 @@ def test_derivatives_of_the_new_forms_match_automatic_differentiation(name, opti
         ({"objective": "displacement", "max_rate": 1.0, "duration": (0.5, 2.0)}, "fixed duration"),
         ({"objective": "displacement", "max_rate": 1.0, "transverse": "pinned"}, "transverse must be"),
         ({"end": "free"}, "free strokes"),
-        ({"end": (1.0, np.float64(1.0))}, r"got end=\(1.0, 1.0\)$"),  # numbers as a user wrote them, not np.float64(1.0)
+        ({"end": (1.0, np.float64(1.0))}, r"got end=\[1.0, 1.0\]$"),  # numbers as a user wrote them, not np.float64(1.0)
         ({"periodic": False, "end": "middle"}, "'free', 'start' or a shape"),
         ({"periodic": "no"}, "True or False"),
         ({"objective": "displacement", "max_energy": -1.0}, "max_energy"),
@@ -699,9 +700,10 @@ def test_direction_weights_are_normalised_so_the_efficiency_does_not_scale_with_
     with pytest.raises(errors.InputError, match="direction must not be all zero"):
         g.efficiency((0.0, 0.0, 0.0))
     # session 21's hostile user: a string raised a bare ValueError, a mapping a TypeError, a wrong length blamed zeros
-    for bad, words in (("x", "got 'x'"), ({"x": 1}, "got {'x': 1}"), ((1, 0), r"got \(1, 0\) \(shape \(2,\)\)")):
-        with pytest.raises(errors.InputError, match=f"direction must be 3 finite weights on \\(x, y, theta\\), {words}"):
+    for bad, words in (("x", "got 'x'"), ({"x": 1}, "got {'x': 1}"), ((1, 0), r"got \[1, 0\] \(shape \(2,\)\)")):
+        with pytest.raises(errors.InputError, match=f"direction must be 3 finite weights on \\(x, y, theta\\) or None, {words}"):
             g.efficiency(bad)
+    assert g.efficiency(np.array([[1.0, 0.0, 0.0]])) == g.efficiency((1.0, 0.0, 0.0))  # a row of 3 is flattened, as a target
 
 
 def test_the_summary_quotes_a_maximised_objective_of_each_start_with_its_own_sign(purcell_efficiency):
