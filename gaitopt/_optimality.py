@@ -139,14 +139,15 @@ class OptimalityEvidence:
         if self.straight:
             head += " and the straight stroke"
         energies = ", ".join(f"{e:.4g}" for e in self.energies[:4]) + (", ..." if len(self.energies) > 4 else "")
+        listed = f" ({energies})" if self.energies else ""
         if self.quantity != "energy":  # a maximised objective: no target, so no counterparts
-            line = f"{head}: {self.local_optima} local optim{'um' if self.local_optima == 1 else 'a'} of the {self.quantity} ({energies})"
+            line = f"{head}: {self.local_optima} local optim{'um' if self.local_optima == 1 else 'a'} of the {self.quantity}{listed}"
             if self.unverified and len(self.energies) > 1:
                 line += f"; the growth step's {self.energies[1]:.4g} was verified on no mesh"
             if self.coarse:
                 line += f"; the last {self.coarse} on half the mesh only"
             return line
-        line = f"{head}: {self.local_optima} local minim{'um' if self.local_optima == 1 else 'a'} ({energies})"
+        line = f"{head}: {self.local_optima} local minim{'um' if self.local_optima == 1 else 'a'}{listed}"
         if self.symmetric_agree is not None:
             line += f"; counterparts {', '.join(self.counterparts)} {'agree' if self.symmetric_agree else 'DISAGREE'}"
         else:

@@ -35,6 +35,11 @@ MAX_DRAG_RATIO = 1e3
 # scales like 1 / T, and far outside (T = 1e300) the NLP's numbers leave double precision.
 MIN_DURATION, MAX_DURATION = 1e-6, 1e6
 SCALE_PARAMETERS = ("c_par", "c_perp", "length", "min_length", "max_length", "link_lengths")
+# An energy budget (max_energy) is at least MIN_ENERGY_BUDGET (model energy units): IPOPT holds the
+# energy row to 1e-10 (absolute), so a smaller budget is not met to 1%. Measured (session 21,
+# stretching, forward, d / E -> 0.01326 for small loops): 99.8% of a budget of 1e-6 used, 94% of
+# 1e-8, and at 1e-9 an "optimal" gait of energy 1e-14 moving backwards.
+MIN_ENERGY_BUDGET = 1e-6
 
 LIMITS = {
     "cycles": MAX_CYCLES,
@@ -114,6 +119,28 @@ def read_limited(path: Any, limit: int, kind: str) -> bytes:
     if len(data) > limit:
         raise InputError(f"{kind} file {str(path)!r} is larger than {limit} bytes (gaitopt.limits)")
     return data
+
+
+def check_energy_budget(value: Any) -> float:
+    """An energy budget per cycle (``max_energy``) as a float of at least :data:`MIN_ENERGY_BUDGET`, or :class:`InputError`.
+
+    Parameters
+    ----------
+    value
+        The budget (a positive finite number).
+
+    Raises
+    ------
+    InputError
+        Not a positive finite number, or below the floor; the message names the value and the floor.
+    """
+    budget = check_positive("max_energy", value)
+    if budget < MIN_ENERGY_BUDGET:
+        raise InputError(
+            f"max_energy = {budget:g} is below {MIN_ENERGY_BUDGET:g}, the smallest budget the solver holds to 1% "
+            "(gaitopt.limits); a smaller one needs the model in other units"
+        )
+    return budget
 
 
 def check_model_scales(parameters: Any, where: str = "parameters") -> None:

@@ -1004,7 +1004,7 @@ class Planner:
     ) -> OptimalityEvidence:
         """What the search found: the distinct converged minima on the final mesh, then coarse ones not refined.
 
-        For a maximised objective: the returned run's value, then the other distinct optima
+        For a maximised objective: the returned run's value (if it converged), then the other distinct optima
         of the first mesh (not the run ``origin``, by default ``chosen``, that is the answer or was
         refined into it, nor others of its value within ``DISTINCT_RTOL``), largest first, then
         those of the half mesh that were not re-solved (``screened[0]``, marked ``coarse``);
@@ -1020,12 +1020,14 @@ class Planner:
                  and abs(r.objective - at_origin) > _search.DISTINCT_RTOL * abs(at_origin)),
                 key=lambda r: r.objective,
             )
-            values = _search.distinct([answer.objective] + [r.objective for r in others], key=float)
+            head = [answer.objective] if answer.converged else []  # a failed plan's iterate is no optimum
+            values = _search.distinct(head + [r.objective for r in others], key=float)
             # the half mesh's optima that were not re-solved (_search.every_loop), unless one is an optimum found above
             # (within the screen's 1% between meshes, as for the energy's coarse minima below)
             coarse = [f.objective for f in (screened[0] if screened is not None else [])
                       if all(abs(f.objective - v) > _search.REFINE_WITHIN / 10 * abs(v) for v in values)]
-            values = [-values[0]] + sorted((-v for v in values[1:]), reverse=True) + sorted((-v for v in coarse), reverse=True)
+            first_mesh = sorted((-v for v in values[len(head):]), reverse=True)
+            values = [-v for v in values[: len(head)]] + first_mesh + sorted((-v for v in coarse), reverse=True)
             searched = Search.GROWTH if self.options.search is Search.GROWTH else Search.SCREEN
             label = searched.value if screened is not None else "warm start" if any(r.label == "warm start" for r in runs) else Search.NONE.value
             tried = screened[1] if screened is not None else len(runs) - straight

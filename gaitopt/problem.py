@@ -72,7 +72,7 @@ import numpy as np
 from . import se2
 from .body import Swimmer, check_integer, check_positive, degrees_hint, real_array
 from .errors import InputError
-from .limits import check_duration, check_limit
+from .limits import check_duration, check_energy_budget, check_limit
 
 Objective = Literal["energy", "effort", "time", "displacement", "efficiency"]
 OBJECTIVES: tuple[str, ...] = ("energy", "effort", "time", "displacement", "efficiency")
@@ -444,7 +444,7 @@ def _problem_form(
     if max_energy is not None:
         if objective != "displacement":
             raise InputError(f"max_energy bounds the displacement objective only, not {objective!r}")
-        budget = check_positive("max_energy", max_energy)
+        budget = check_energy_budget(max_energy)
     if target_free and isinstance(duration, tuple):
         raise InputError(f"objective={objective!r} needs a fixed duration (it maximises the displacement in the time T), got the range {duration!r}")
     if objective == "efficiency" and not periodic:

@@ -206,6 +206,13 @@ def test_a_maximised_objectives_evidence_leaves_out_the_run_its_answer_was_refin
     ev = planner._evidence(runs[:3], ([], 11), 1)  # the answer on the first mesh: its duplicate is the same optimum
     assert ev.energies == pytest.approx((0.117812, 0.0994)) and not ev.unverified
     assert "verified on no mesh" not in ev.summary()
+    # a failed plan: its iterate is no optimum (session 21: "1 local optimum of the displacement (9.833e-15)" with none converged)
+    failed = [StartReport(f"loop {k}", 40, "Maximum_Iterations_Exceeded", 300, -1e-14, 1e-3, False) for k in range(4)]
+    ev = planner._evidence(failed, None, 0)
+    assert ev.local_optima == 0 and ev.energies == ()
+    assert ev.summary() == "no global search (4 ranked loops): 0 local optima of the efficiency"
+    ev = planner._evidence(failed[:3] + [runs[2]], None, 0)  # another run converged: it is the one optimum found
+    assert ev.energies == pytest.approx((0.0994,)) and ev.summary().endswith("1 local optimum of the efficiency (0.0994)")
 
 
 def test_an_evidence_record_with_a_malformed_flag_is_refused(saved):
