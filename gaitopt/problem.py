@@ -331,7 +331,7 @@ def make_problem(
         unbounded = [n for n, r in zip(swimmer.shape_names, rates) if not np.isfinite(r)]
         if unbounded:
             raise InputError(
-                f"objective='time' needs a rate bound on every shape variable; unbounded: {', '.join(unbounded)} (pass max_rate=...)"
+                f"objective='time' needs a rate bound on every shape variable; unbounded: {', '.join(unbounded)} (pass max_rate=...; in a problem file's [gait]: max_rate = ...)"
             )
     form = _problem_form(swimmer, objective, dur, rates, cycles, direction, transverse, max_energy, periodic, end)
     if start is None:
@@ -395,7 +395,7 @@ def _require_bounded_null(swimmer: Swimmer, null: np.ndarray, rates: np.ndarray,
         free = [n for i, n in enumerate(swimmer.shape_names) if not bounded[i] and np.abs(null[i]).max() > 1e-9]
         raise InputError(
             f"the dissipation metric of {swimmer.name} is singular along {', '.join(free)}: {why} "
-            "unless those rates are bounded (pass max_rate=...)"
+            "unless those rates are bounded (pass max_rate=...; in a problem file's [gait]: max_rate = ...)"
         )
 
 
@@ -448,12 +448,16 @@ def _problem_form(
     if target_free and isinstance(duration, tuple):
         raise InputError(f"objective={objective!r} needs a fixed duration (it maximises the displacement in the time T), got the range {duration!r}")
     if objective == "efficiency" and not periodic:
-        raise InputError("objective='efficiency' is for periodic gaits only (pass periodic=True, or objective='displacement' for a free stroke)")
+        raise InputError(
+            "objective='efficiency' is for periodic gaits only (pass periodic=True, or objective='displacement' for a free stroke; "
+            "in a problem file's [gait]: periodic = true, or objective = \"displacement\")"
+        )
     if objective == "displacement" and budget is None and not np.all(np.isfinite(rates)):
         unbounded = [n for n, r in zip(swimmer.shape_names, rates) if not np.isfinite(r)]
         raise InputError(
             "objective='displacement' needs a bound that keeps the displacement finite: a rate bound on every shape "
-            f"variable (unbounded: {', '.join(unbounded)}; pass max_rate=...) or an energy budget (max_energy=...)"
+            f"variable (unbounded: {', '.join(unbounded)}; pass max_rate=...) or an energy budget (max_energy=...); "
+            "in a problem file's [gait]: max_rate = ... or max_energy = ..."
         )
     end_kind, end_shape = EndCondition.START, None
     if periodic:

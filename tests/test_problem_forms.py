@@ -555,6 +555,9 @@ PURCELL = 'model = "purcell"\n'
         (PURCELL + '[target]\n[gait]\nobjective = "displacement"\nmax_rate = 2.0\n', "takes no \\[target\\]"),  # an empty one too
         ('model = "scallop"\nexpect = "uncontrollable"\n[gait]\nobjective = "efficiency"\nperiodic = false\n', "periodic gaits only"),  # at load too
         (PURCELL + '[gait]\nobjective = "efficiency"\nperiodic = false\n', "periodic gaits only"),
+        # the remedy in the file's own syntax too, not only the API's (session 21's hostile user)
+        (PURCELL + '[gait]\nobjective = "efficiency"\nperiodic = false\n', "in a problem file's \\[gait\\]: periodic = true"),
+        (PURCELL + '[gait]\nobjective = "displacement"\n', "in a problem file's \\[gait\\]: max_rate = ... or max_energy = ..."),
         (PURCELL + '[gait]\nobjective = "displacement"\nmax_rate = 1.0\ndirection = { x = 0 }\n', "all zero"),
         (PURCELL + '[gait]\nobjective = "displacement"\nmax_rate = 1.0\ndirection = { z = 1 }\n', "unknown key 'z' in gait.direction"),
         (PURCELL + '[target]\nx = 0.1\n[gait]\nperiodic = false\ncycles = 2\n', "cycles must be 1"),
