@@ -686,6 +686,9 @@ class Gait:
     def load(cls, path: str | Path, *, swimmer: Swimmer | None = None) -> "Gait":
         """Read a gait written by :meth:`save`, checking it first (see :meth:`from_dict`).
 
+        Its :attr:`verification` is the file's record, as saved; :func:`gaitopt.verify` checks the
+        gait again (``gaitopt show`` and ``gaitopt verify`` do).
+
         Parameters
         ----------
         path
