@@ -181,7 +181,7 @@ def every_loop(
     """The global search of a target-free objective that solves every candidate loop: each loop
     on ``half`` (:func:`half_discretisation`), then each distinct optimum found there (objectives
     closer than :data:`DISTINCT_RTOL` are one) within :data:`REFINE_WITHIN` of the best on
-    ``full``, from that gait, by the monotone barrier of a refined mesh; when none of those
+    ``full``, from that gait, by the small barrier of a refined mesh; when none of those
     converges, every loop on ``full``.
 
     An IPOPT iteration on half the mesh costs about 60% as much, and the loops' runs there

@@ -67,21 +67,30 @@ _WARM: dict[str, Any] = {
 }
 # Re-solve of a maximised objective (displacement, efficiency) on a refined mesh, from the
 # gait that failed verification, resampled: nearly feasible and nearly optimal, riding the
-# same bounds. The adaptive barrier restarts at mu = 0.1, pushes it off its bounds, and
-# nothing in a linear or ratio objective pulls it back. Measured on the most efficient
-# forward gaits (transverse pinned), from N = 40: sliding, adaptive 300 iterations to a
-# violation of 0.58 from a start violating 2.7e-5, monotone from mu = 1e-4 / 1e-6: 70 / 45
-# iterations; stretching, two refinements, 1e-4: a spurious optimum that no longer
-# converges, 1e-6: verified on 177 intervals. From 1e-7 the same optima took fewer
-# iterations (the efficiency's re-solves, forward loops only: stretching 63 + 134 against
-# 57 + 292, sliding 69 against 111, telescopic 56 against 85, growing 19 against 28);
-# from 1e-8 or 1e-9 growing's ended 0.04% lower. The displacement's re-solves use it too,
-# unmeasured (no fastest gait of benchmarks/problem_forms.py refines). An energy to a
-# target keeps the default barrier first (measured: monotone made growing's re-solves in
+# same bounds (also the half mesh's optima re-solved on the full mesh, _search.every_loop).
+# IPOPT's default barrier restarts at mu = 0.1, pushes it off its bounds, and nothing in a
+# linear or ratio objective pulls it back (sliding's most efficient forward gait: 300
+# iterations to a violation of 0.58 from a start violating 2.7e-5). So the barrier starts
+# at mu = 1e-7, with the bound pushes to match, and the adaptive strategy may never raise it
+# above mu_max = 1e-6. Until session 22 this was the monotone barrier from 1e-7 (from 1e-4
+# it found a spurious optimum of stretching's): there the iterate crept for a hundred
+# iterations once mu fell to 3e-11 (stretching's fixed start, N = 112: 157 iterations for
+# 0.04% of efficiency). Measured over 26 efficiency plans (the 18 of
+# benchmarks/problem_forms.py, the free start's growth for six models, the fixed start's for
+# stretching and Purcell), against that monotone barrier: no answer lower by more than 0.02%,
+# five higher (sliding's free-start growth 0.1591 against 0.1262, verified on 88 intervals;
+# stretching's fixed-start growth 0.1275 in 13 s against the search's 0.1181 after 52 s, its
+# grown gait stopped at the iteration limit on 453 intervals; Purcell's fixed-start growth
+# 0.05175 against 0.04952, telescopic's fixed start 0.07544 against 0.07534, growing's free
+# start 0.83274 against 0.83208), stretching's free-start growth in 6.5 s against 9.3 s (two
+# refinements, not three), 91 s against 137 s in all. A mu_max of 1e-5 made stretching's and
+# telescopic's fixed starts refine once more and its free-start growth fall back to the search's
+# 0.1240; without the small bound pushes sliding's growth kept 0.1262. An energy to a target
+# keeps the default barrier first (measured: a monotone barrier made growing's re-solves in
 # benchmarks/plan_speed.py take 30 instead of 22 iterations, on a mesh of 54 instead of 46
 # intervals); either way the other barrier is the fallback. Multipliers do not carry over
 # to the new mesh, so this is not _WARM.
-_REFINE: dict[str, Any] = {"mu_strategy": "monotone", "mu_init": 1e-7}
+_REFINE: dict[str, Any] = {"mu_strategy": "adaptive", "mu_init": 1e-7, "mu_max": 1e-6, "bound_push": 1e-7, "bound_frac": 1e-7}
 # Secant predictor of a warm start: used when the new target continues the last step (the
 # cosine of the two steps at least _SECANT_MIN_COS, at most _SECANT_MAX_STEP times as long).
 _SECANT_MIN_COS = 0.9
@@ -874,7 +883,7 @@ class Planner:
             if refining:
                 x0 = stage.guess_from_gait(initial_guess, solve_poses=True)
                 barriers = [(stage.solver, "refined mesh, default barrier"), (stage.refine_solver, "refined mesh")]
-                if not pb.needs_target:  # a maximised objective: the monotone barrier first (see _REFINE)
+                if not pb.needs_target:  # a maximised objective: the small barrier first (see _REFINE)
                     barriers.reverse()
                 if not stage.refine_differs or not other_barrier:  # the user's options make the two the same, or a grown gait (see above)
                     barriers = barriers[:1]
