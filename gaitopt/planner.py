@@ -688,8 +688,10 @@ class Planner:
             # default depth that a user could not change for plan
             report = controllability(problem.swimmer, at=problem.nominal_start, max_depth=lie.MAX_DEPTH, check_bounds=False)
             if not report.gait_controllable:
+                at = tuple(round(float(v), 6) for v in problem.nominal_start)
+                where = f"its reference shape {at} (the start is free: checked there)" if problem.free_start else f"s0 = {at}"
                 raise UncontrollableError(
-                    f"{problem.swimmer.name} is not gait controllable at s0 = {tuple(round(float(v), 6) for v in problem.nominal_start)}: "
+                    f"{problem.swimmer.name} is not gait controllable at {where}: "
                     f"{report.explanation} (the API's check_controllability=False tries anyway)"
                 )
         self.problem: PlanningProblem = problem

@@ -119,8 +119,13 @@ def test_growing_regularisation_is_reported(gaits):
 
 
 def test_scallop_is_refused_before_building():
-    with pytest.raises(errors.UncontrollableError, match="x-translation, y-translation, rotation"):
+    with pytest.raises(errors.UncontrollableError, match="x-translation, y-translation, rotation") as fixed:
         Planner(models.scallop())
+    assert "at s0 = (0.785398,)" in str(fixed.value)
+    # a free start is checked at the reference shape, and the message says so (not "s0")
+    with pytest.raises(errors.UncontrollableError, match=r"at its reference shape \(0.785398,\) \(the start is free") as free:
+        Planner(models.scallop(), objective="efficiency", direction=(1, 0, 0))
+    assert "s0" not in str(free.value)
 
 
 _TIGHT = dict(lower=(math.pi / 4 - 0.02, 0.98, 0.98), upper=(math.pi / 4 + 0.02, 1.02, 1.02))
