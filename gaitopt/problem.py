@@ -39,10 +39,10 @@ Problem forms (the objective and what the gait must reach):
     tends to the loop's own. The stretching swimmer's best loop moves sideways (0.1696)
     and keeps its orientation throughout, so its forward answer (0.1240, which turns by up
     to 1.27 rad within the cycle) lies below that supremum; ``search="growth"`` and finer
-    meshes reach farther (0.1331; from the reference shape the grown gait, of many strokes,
-    climbs to 0.1579 on 195 intervals and 0.1592 on 453, at IPOPT's iteration limit, but is
-    verified on neither, so ``search="growth"`` returns the search's best there, 0.1181;
-    ``benchmarks/results/problem_forms.json``, sessions 19 and 20).
+    meshes reach farther (0.1330; from the reference shape ``search="growth"`` returns 0.1275,
+    verified on 165 intervals, against the search's 0.1181; the grown gait of sessions 19-21,
+    of many strokes, climbed to 0.1579 on 195 intervals and 0.1592 on 453, at IPOPT's
+    iteration limit, verified on neither; ``benchmarks/results/problem_forms.json``).
 
   The bound to compare with: a gait along a direction ``w`` on (x, y) alone (no weight on
   theta) with ``transverse="zero"`` is a feasible gait of ``direction=None`` with
