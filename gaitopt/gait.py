@@ -183,7 +183,7 @@ class StartReport:
     label
         Where it started: ``"warm start"``, ``"given gait"``, ``"refined mesh"`` or ``"refined mesh,
         default barrier"`` (a re-solve from the gait that failed verification on a coarser
-        mesh, with a small barrier (mu <= 1e-6) or IPOPT's default one; ``", grown gait"`` appended for the
+        mesh, with a small barrier (from mu = 1e-7) or IPOPT's default one; ``", grown gait"`` appended for the
         re-solves of ``search="growth"``'s grown gait), a loop's label, or an open free stroke's
         straight start (``"straight stroke ..."``).
     intervals

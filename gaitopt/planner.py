@@ -70,27 +70,39 @@ _WARM: dict[str, Any] = {
 # same bounds (also the half mesh's optima re-solved on the full mesh, _search.every_loop).
 # IPOPT's default barrier restarts at mu = 0.1, pushes it off its bounds, and nothing in a
 # linear or ratio objective pulls it back (sliding's most efficient forward gait: 300
-# iterations to a violation of 0.58 from a start violating 2.7e-5). So the barrier starts
-# at mu = 1e-7, with the bound pushes to match, and the adaptive strategy may never raise it
-# above mu_max = 1e-6. Until session 22 this was the monotone barrier from 1e-7 (from 1e-4
-# it found a spurious optimum of stretching's): there the iterate crept for a hundred
-# iterations once mu fell to 3e-11 (stretching's fixed start, N = 112: 157 iterations for
+# iterations to a violation of 0.58 from a start violating 2.7e-5). So the barrier starts at
+# mu = 1e-7: monotone (_REFINE; from 1e-4 it found a spurious optimum of stretching's), or,
+# for the efficiency, adaptive but never above mu_max = 1e-6, with bound pushes to match
+# (_REFINE_EFFICIENCY, session 22). The monotone barrier's iterate can creep for a hundred
+# iterations once mu falls to 3e-11 (stretching's fixed start, N = 112: 157 iterations for
 # 0.04% of efficiency). Measured over 26 efficiency plans (the 18 of
 # benchmarks/problem_forms.py, the free start's growth for six models, the fixed start's for
-# stretching and Purcell), against that monotone barrier: no answer lower by more than 0.02%,
-# five higher (sliding's free-start growth 0.1591 against 0.1262, verified on 88 intervals;
-# stretching's fixed-start growth 0.1275 in 13 s against the search's 0.1181 after 52 s, its
-# grown gait stopped at the iteration limit on 453 intervals; Purcell's fixed-start growth
-# 0.05175 against 0.04952, telescopic's fixed start 0.07544 against 0.07534, growing's free
-# start 0.83274 against 0.83208), stretching's free-start growth in 6.5 s against 9.3 s (two
-# refinements, not three), 91 s against 137 s in all. A mu_max of 1e-5 made stretching's and
-# telescopic's fixed starts refine once more and its free-start growth fall back to the search's
-# 0.1240; without the small bound pushes sliding's growth kept 0.1262. An energy to a target
-# keeps the default barrier first (measured: a monotone barrier made growing's re-solves in
+# stretching and Purcell), the capped adaptive barrier against the monotone one: no answer
+# lower by more than 0.02%, five higher (sliding's free-start growth 0.1591 against 0.1262,
+# verified on 88 intervals; stretching's fixed-start growth 0.1275 in 13 s against the
+# search's 0.1181 after 52 s, its grown gait stopped at the iteration limit on 453 intervals;
+# Purcell's fixed-start growth 0.05175 against 0.04952, telescopic's fixed start 0.07544
+# against 0.07534, growing's free start 0.83274 against 0.83208), stretching's free-start
+# growth in 6.5 s against 9.3 s (two refinements, not three), 91 s against 137 s in all. A
+# mu_max of 1e-5 made stretching's and telescopic's fixed starts refine once more and its
+# free-start growth fall back to the search's 0.1240; without the small bound pushes sliding's
+# growth kept 0.1262. The displacement within an energy budget keeps the monotone barrier: with
+# the capped one (benchmarks/efficiency_strokes.py, session 22) sliding's farthest gait within
+# 6 E* stopped at the iteration limit on 158 intervals (monotone: verified on 161 in 6.8 s) and
+# stretching's on 348 (monotone: verified on 351). An energy to a target keeps the default
+# barrier first (measured: a monotone barrier made growing's re-solves in
 # benchmarks/plan_speed.py take 30 instead of 22 iterations, on a mesh of 54 instead of 46
 # intervals); either way the other barrier is the fallback. Multipliers do not carry over
 # to the new mesh, so this is not _WARM.
-_REFINE: dict[str, Any] = {"mu_strategy": "adaptive", "mu_init": 1e-7, "mu_max": 1e-6, "bound_push": 1e-7, "bound_frac": 1e-7}
+_REFINE: dict[str, Any] = {"mu_strategy": "monotone", "mu_init": 1e-7}
+_REFINE_EFFICIENCY: dict[str, Any] = {"mu_strategy": "adaptive", "mu_init": 1e-7, "mu_max": 1e-6, "bound_push": 1e-7, "bound_frac": 1e-7}
+
+
+def _refine_options(problem: PlanningProblem) -> dict[str, Any]:
+    """IPOPT's options of a re-solve on a refined mesh (see _REFINE)."""
+    return _REFINE_EFFICIENCY if problem.objective == "efficiency" else _REFINE
+
+
 # Secant predictor of a warm start: used when the new target continues the last step (the
 # cosine of the two steps at least _SECANT_MIN_COS, at most _SECANT_MAX_STEP times as long).
 _SECANT_MIN_COS = 0.9
@@ -316,13 +328,13 @@ class _Stage:
     @property
     def refine_differs(self) -> bool:
         """Whether the refined-mesh solver differs from the default one (the user's IPOPT options may set both barriers alike)."""
-        return {**_IPOPT_DEFAULTS, **_REFINE, **self.options.ipopt} != {**_IPOPT_DEFAULTS, **self.options.ipopt}
+        return {**_IPOPT_DEFAULTS, **_refine_options(self.problem), **self.options.ipopt} != {**_IPOPT_DEFAULTS, **self.options.ipopt}
 
     @property
     def refine_solver(self) -> ca.Function:
         """The solver of a re-solve from a failed gait resampled on this (refined) mesh (see _REFINE)."""
         if self._refine_solver is None:
-            self._refine_solver = self._make_solver(_REFINE)
+            self._refine_solver = self._make_solver(_refine_options(self.problem))
         return self._refine_solver
 
     def run(
