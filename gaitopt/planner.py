@@ -89,8 +89,8 @@ _WARM: dict[str, Any] = {
 # growth kept 0.1262. The displacement within an energy budget keeps the monotone barrier: with
 # the capped one (benchmarks/efficiency_strokes.py, session 22) sliding's farthest gait within
 # 6 E* stopped at the iteration limit on 158 intervals (monotone: verified on 161 in 6.8 s), and
-# by hand stretching's within 6 x 23.56 on 348 (monotone: verified on 351). An energy to a target keeps the default
-# barrier first (measured: a monotone barrier made growing's re-solves in
+# by hand stretching's within 6 x 23.56 on 348 (monotone: verified on 351). An energy to a
+# target keeps the default barrier first (measured: a monotone barrier made growing's re-solves in
 # benchmarks/plan_speed.py take 30 instead of 22 iterations, on a mesh of 54 instead of 46
 # intervals); either way the other barrier is the fallback. Multipliers do not carry over
 # to the new mesh, so this is not _WARM.
