@@ -110,7 +110,8 @@ def _limits() -> list[str]:
         ("lengths and drag coefficients", f"[{limits.MIN_SCALE:g}, {limits.MAX_SCALE:g}]"),
         ("drag ratio C_perp / C_par", f"[{1 / limits.MAX_DRAG_RATIO:g}, {limits.MAX_DRAG_RATIO:g}]"),
         ("cycle duration T (`gait.duration`, `prescribed.duration`)", f"[{limits.MIN_DURATION:g}, {limits.MAX_DURATION:g}]"),
-        ("energy budget per cycle (`gait.max_energy`)", f">= {limits.MIN_ENERGY_BUDGET:g}"),
+        ("energy budget per cycle (`gait.max_energy`)", f"[{limits.MIN_ENERGY_BUDGET:g}, {limits.IPOPT_INFINITY:g})"),
+        ("rate bound (`gait.max_rate`)", f"< {limits.IPOPT_INFINITY:g}"),
     ]
     return ["| what | limit |", "|---|---|"] + [f"| {what} | {value} |" for what, value in rows]
 

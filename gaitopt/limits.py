@@ -40,6 +40,11 @@ SCALE_PARAMETERS = ("c_par", "c_perp", "length", "min_length", "max_length", "li
 # stretching, forward, d / E -> 0.01326 for small loops): 99.8% of a budget of 1e-6 used, 94% of
 # 1e-8, and at 1e-9 an "optimal" gait of energy 1e-14 moving backwards.
 MIN_ENERGY_BUDGET = 1e-6
+# IPOPT takes a bound at or above its nlp_upper_bound_inf (1e19, gaitopt leaves it so) for no
+# bound at all: a rate bound or an energy budget that large would silently bound nothing, and
+# a displacement objective kept finite by it alone would run to its iteration limit (measured:
+# stretching forward within max_energy = 1e308, 19 s to a failure whose hint blamed max_iter).
+IPOPT_INFINITY = 1e19
 
 LIMITS = {
     "cycles": MAX_CYCLES,
@@ -121,8 +126,32 @@ def read_limited(path: Any, limit: int, kind: str) -> bytes:
     return data
 
 
+def check_solver_bound(name: str, value: Any) -> float:
+    """A positive bound (a rate bound, an energy budget) as a float below :data:`IPOPT_INFINITY`, or :class:`InputError`.
+
+    Parameters
+    ----------
+    name
+        How the message names the bound.
+    value
+        The bound (a positive finite number).
+
+    Raises
+    ------
+    InputError
+        Not a positive finite number, or so large that IPOPT would take it for no bound.
+    """
+    v = check_positive(name, value)
+    if v >= IPOPT_INFINITY:
+        raise InputError(
+            f"{name} = {v:g} is at or above {IPOPT_INFINITY:g}, which IPOPT takes for no bound (gaitopt.limits); "
+            "leave it out for no bound, or give a smaller one"
+        )
+    return v
+
+
 def check_energy_budget(value: Any) -> float:
-    """An energy budget per cycle (``max_energy``) as a float of at least :data:`MIN_ENERGY_BUDGET`, or :class:`InputError`.
+    """An energy budget per cycle (``max_energy``) as a float in ``[MIN_ENERGY_BUDGET, IPOPT_INFINITY)``, or :class:`InputError`.
 
     Parameters
     ----------
@@ -132,9 +161,9 @@ def check_energy_budget(value: Any) -> float:
     Raises
     ------
     InputError
-        Not a positive finite number, or below the floor; the message names the value and the floor.
+        Not a positive finite number, below the floor, or at IPOPT's infinity; the message names the value and the limit.
     """
-    budget = check_positive("max_energy", value)
+    budget = check_solver_bound("max_energy", value)
     if budget < MIN_ENERGY_BUDGET:
         raise InputError(
             f"max_energy = {budget:g} is below {MIN_ENERGY_BUDGET:g}, the smallest budget the solver holds to 1% "

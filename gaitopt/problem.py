@@ -70,9 +70,9 @@ from typing import Any, Literal, Sequence, Union
 import numpy as np
 
 from . import se2
-from .body import Swimmer, check_integer, check_positive, degrees_hint, real_array
+from .body import Swimmer, check_integer, degrees_hint, real_array
 from .errors import InputError
-from .limits import check_duration, check_energy_budget, check_limit
+from .limits import check_duration, check_energy_budget, check_limit, check_solver_bound
 
 Objective = Literal["energy", "effort", "time", "displacement", "efficiency"]
 OBJECTIVES: tuple[str, ...] = ("energy", "effort", "time", "displacement", "efficiency")
@@ -215,11 +215,11 @@ def _rates(sw: Swimmer, max_rate: Any) -> np.ndarray:
     if max_rate is None:
         return np.array([np.inf if r is None else r for r in sw.max_rate], dtype=float)
     if np.isscalar(max_rate):
-        return np.full(sw.n_shape, check_positive("max_rate", max_rate))
+        return np.full(sw.n_shape, check_solver_bound("max_rate", max_rate))
     rates = list(max_rate)
     if len(rates) != sw.n_shape:
         raise InputError(f"max_rate must be a number or {sw.n_shape} entries ({', '.join(sw.shape_names)}), got {max_rate!r}")
-    return np.array([np.inf if r is None else check_positive(f"max_rate of {n}", r) for n, r in zip(sw.shape_names, rates)])
+    return np.array([np.inf if r is None else check_solver_bound(f"max_rate of {n}", r) for n, r in zip(sw.shape_names, rates)])
 
 
 def default_start(objective: str) -> str | None:

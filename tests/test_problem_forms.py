@@ -62,6 +62,10 @@ def test_derivatives_of_the_new_forms_match_automatic_differentiation(name, opti
         ({"objective": "displacement", "max_energy": -1.0}, "max_energy"),
         # session 21's hostile user: 1e-300 was "met" at energy 4.8e-11; below ~1e-8 the gait is wrong (see gaitopt.limits)
         ({"objective": "displacement", "max_energy": 1e-300}, r"max_energy = 1e-300 is below 1e-06, the smallest budget the solver holds to 1%"),
+        # IPOPT takes bounds from 1e19 up for no bound: the budget or rate bound would silently keep nothing finite
+        ({"objective": "displacement", "max_energy": 1e308}, r"max_energy = 1e\+308 is at or above 1e\+19, which IPOPT takes for no bound"),
+        ({"objective": "displacement", "max_rate": 1e19}, r"max_rate = 1e\+19 is at or above 1e\+19"),
+        ({"objective": "displacement", "max_rate": (1.0, 2e19)}, r"max_rate of alpha_2 = 2e\+19 is at or above"),
         ({"objective": "displacement", "max_rate": 1.0, "direction": (1, 1, 1), "transverse": "zero"}, "weights all three"),
         ({"objective": "displacement", "max_rate": 1.0, "null_effort": 0.1}, "for the energy and efficiency objectives, not 'displacement'"),
         ({"objective": "effort", "null_effort": 0.1}, "for the energy and efficiency objectives, not 'effort'"),
