@@ -101,16 +101,19 @@ def reversed_gait(gait: Gait) -> Gait:
 # ---------------------------------------------------------------------- screening
 COARSE_INTERVALS = 12
 # Loose settings of the coarse screen: its energies only rank the local minima (the coarse
-# mesh is itself ~0.5% off). Measured on benchmarks/optimality.py: with max_iter 60 the screen
-# missed the best minimum of telescopic (0.2, 0.2, 0.2), K = 2 (5% worse), found from a start
-# that needs ~90 iterations on N = 12; with 100 it is found, and the README main problem
-# takes the same time (1.86 s against 1.87 s without the global search, in one run).
+# mesh is itself ~0.5% off). Its iteration limit is the full mesh's (300): the best loop of
+# a large target can need more than 100 iterations on N = 12, and a loop stopped early is
+# ranked by an unconverged energy. benchmarks/coarse_iterations.py: with 100, the default
+# plans of stretching forward 0.5 and 0.7 and sliding forward 0.5 ended 15-26% above their
+# energies with 300 (21.20, 38.56, 27.60 against 18.45, 30.72, 21.87); 200 still missed
+# sliding's. The README main problem's loops all converge within 100: its time does not
+# move. (60 had missed telescopic (0.2, 0.2, 0.2), K = 2, on benchmarks/optimality.py.)
 COARSE_OPTIONS: dict[str, Any] = {
     "tol": 1e-6,
     "acceptable_tol": 1e-4,
     "constr_viol_tol": 1e-7,
     "acceptable_constr_viol_tol": 1e-6,
-    "max_iter": 100,
+    "max_iter": 300,
 }
 DISTINCT_RTOL = 1e-3  # coarse optima closer than this in energy are taken as the same minimum
 REFINE_WITHIN = 0.10  # coarse optima more than 10% worse than the best are not refined (the screen's, the half mesh's)
