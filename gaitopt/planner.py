@@ -108,6 +108,12 @@ def _refine_options(problem: PlanningProblem) -> dict[str, Any]:
 _SECANT_MIN_COS = 0.9
 _SECANT_MAX_STEP = 1.5
 _CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+# A re-solve on a refined mesh moves the energy by the mesh's error (well under 1% from the
+# base mesh): one that converges more than 1% above the gait it started from has left that
+# gait's basin, and the other barrier is tried too (measured, session 25: telescopic to
+# (0, 0.4, 0), K = 3, whose 39.42 failed verification on N = 40; the default barrier's
+# re-solve on N = 47 ended at 49.94).
+_LEFT_BASIN_RTOL = 0.01
 # The growth step of the efficiency's search (search="growth"): its best optimum d* (on the
 # base mesh) solved again with the displacement held at d >= GROWTH d*, which is the
 # energy-optimal gait there, and then freed. The candidate loops through the start shape reach
@@ -793,6 +799,7 @@ class Planner:
         build_time = stage.build_time
         screened: tuple[Any, ...] | None = None  # what the global search found (see _search.screen)
         refinements = 0  # of this solve (the stage may be a refined mesh of an earlier one)
+        refined_from: float | None = None  # the objective of the gait a refinement re-solves
         strokes = False  # the second search, with repeated strokes (see _attempts)
         first = (stage, count, initial_guess)
         # the growth step's gait, the first mesh's best, may be verified on no mesh (it fails, its
@@ -815,7 +822,7 @@ class Planner:
                 attempts, retry = retry, None
             else:
                 attempts, screen = self._attempts(
-                    stage, g_c, g_star, count, initial_guess, refining=refinements > 0, strokes=strokes,
+                    stage, g_c, g_star, count, initial_guess, refining=refinements > 0, refined_from=refined_from, strokes=strokes,
                     fall_back=not (second_search_follows or maximised_refinement), other_barrier=fallback is None,
                 )
                 screened = screen if screen is not None else screened
@@ -852,7 +859,7 @@ class Planner:
             # the mesh proved too coarse: solve again on a refined one, from this candidate
             if not chosen.attempt.grown:  # a grown gait may yet fail (and give way to the search's best)
                 stage.remember(chosen.attempt, g_c)  # the best warm start on this mesh
-            initial_guess, count = failed, 1
+            initial_guess, count, refined_from = failed, 1, chosen.attempt.objective
             stage = self._refine(stage, defects)
             refinements += 1
             build_time += stage.build_time
@@ -874,7 +881,7 @@ class Planner:
 
     def _attempts(
         self, stage: _Stage, g_c: np.ndarray, g_star: np.ndarray, count: int, initial_guess: Gait | None, refining: bool = False,
-        strokes: bool = False, fall_back: bool = True, other_barrier: bool = True,
+        refined_from: float | None = None, strokes: bool = False, fall_back: bool = True, other_barrier: bool = True,
     ) -> tuple[list[_Attempt], tuple[Any, ...] | None]:
         """IPOPT runs on ``stage``: a given gait (``refining``: the failed gait of a coarser mesh) or
         a warm start, then the global search (or bracket loops); with what the coarse screen found, when it ran.
@@ -886,6 +893,8 @@ class Planner:
         for a maximised objective's refinement). ``other_barrier``: whether a refinement's re-solve
         that fails is tried again with the other barrier (not for a growth step's gait, which the
         search's best replaces: measured, Purcell's fixed start, 2 x 300 iterations on N = 210, 36 s).
+        ``refined_from``: the objective of the refined gait; a re-solve of an energy that converges
+        more than :data:`_LEFT_BASIN_RTOL` above it is tried with the other barrier too.
         """
         pb, tr = self.problem, stage.transcription
         p = tr.parameters(g_c)
@@ -903,7 +912,9 @@ class Planner:
                     barriers = barriers[:1]
                 for solver, label in barriers:
                     attempts.append(stage.run(solver, label, x0, p))
-                    if attempts[-1].converged:
+                    a = attempts[-1]
+                    left_basin = pb.needs_target and refined_from is not None and a.objective > (1 + _LEFT_BASIN_RTOL) * refined_from
+                    if a.converged and not left_basin:  # else the cheaper of the two converged is selected (_select)
                         break
             else:
                 attempts.append(stage.run(stage.solver, "given gait", stage.guess_from_gait(initial_guess), p))
@@ -1027,6 +1038,9 @@ class Planner:
     ) -> OptimalityEvidence:
         """What the search found: the distinct converged minima on the final mesh, then coarse ones not refined.
 
+        For an energy: the runs of every mesh but the first mesh's run ``origin`` that the answer
+        was refined from (and its equals there), which is the answer's own minimum.
+
         For a maximised objective: the returned run's value (if it converged), then the other distinct optima
         of the first mesh (not the run ``origin``, by default ``chosen``, that is the answer or was
         refined into it, nor others of its value within ``DISTINCT_RTOL``), largest first, then
@@ -1058,13 +1072,19 @@ class Planner:
                 label, tried, len(values), tuple(values), coarse=len(coarse), quantity=pb.objective, straight=straight, unverified=unverified
             )
         K = pb.cycles
+        # the first mesh's run that a converged answer was refined from (and its equals there) is
+        # that answer's minimum, not another one
+        kept = [r for r in runs if r.converged]
+        if origin is not None and origin != chosen and runs[chosen].converged:
+            o = runs[origin]
+            kept = [r for r in kept if r.intervals != o.intervals or abs(r.objective - o.objective) > _search.DISTINCT_RTOL * abs(o.objective)]
         if screened is None:
             labels = {r.label for r in runs}
             label = STILL_SEARCH if guesses.STILL_LABEL in labels else "warm start" if "warm start" in labels else Search.NONE.value
-            energies = _search.distinct(sorted(r.objective * K for r in runs if r.converged), key=float)
+            energies = _search.distinct(sorted(r.objective * K for r in kept), key=float)
             return OptimalityEvidence(label, len(runs) - straight, len(energies), tuple(energies), straight=straight)
         found, tried = screened[0], screened[1]
-        full = _search.distinct(sorted(r.objective * K for r in runs if r.converged and r.label != "warm start"), key=float)
+        full = _search.distinct(sorted(r.objective * K for r in kept if r.label != "warm start"), key=float)
         # a coarse minimum that was re-solved on the full mesh is counted there, whatever its coarse
         # energy (labels may repeat: each full-mesh run accounts for one coarse minimum of its label)
         refined = Counter(r.label for r in runs if r.converged)  # a re-solve that failed leaves its coarse minimum counted

@@ -9,6 +9,7 @@ import pytest
 import gaitopt
 from gaitopt import _guesses as guesses, _search, errors, se2
 from gaitopt.gait import Gait
+from gaitopt.limits import MAX_STARTS
 from gaitopt.problem import make_problem
 from gaitopt.verification import verify
 
@@ -87,6 +88,40 @@ def test_a_trap_of_the_ranked_starts_is_solved_to_the_best_energy(library):
     again = Gait.from_dict(best.to_dict())
     assert again.optimality == ev
     assert "local minima" in best.summary()
+
+
+@pytest.mark.slow
+def test_the_screen_of_a_large_target_runs_its_loops_to_convergence(library, monkeypatch):
+    # session 25: with the screen's iteration limit at 100, stretching forward 0.25 BL ended at
+    # 21.20 (the best basin's loops stopped unconverged and were ranked out); every candidate
+    # loop solved on the full mesh is the independent reference
+    sw = library["stretching"]
+    target = (0.5, 0.0, 0.0)
+    best = gaitopt.plan(sw, target)
+    every_loop = gaitopt.plan(sw, target, search="none", starts=MAX_STARTS)
+    assert best.energy <= every_loop.energy * 1.002, (best.energy, every_loop.energy)
+    monkeypatch.setitem(_search.COARSE_OPTIONS, "max_iter", 100)
+    assert gaitopt.plan(sw, target).energy > 1.1 * best.energy  # the trap is real
+
+
+@pytest.mark.slow
+def test_a_refinement_that_leaves_its_basin_is_solved_again_with_the_other_barrier(library):
+    # session 25: telescopic's best loop to (0, 0.4, 0), K = 3, failed verification on N = 40
+    # and its default-barrier re-solve on the refined mesh converged in another basin, 27% worse;
+    # the finer base mesh N = 60 verifies that basin directly and is the independent reference
+    sw = library["telescopic"]
+    target, K = (0.0, 0.4, 0.0), 3
+    gait = gaitopt.plan(sw, target, cycles=K)
+    fine = gaitopt.plan(sw, target, cycles=K, intervals=60)
+    assert gait.solver.refined_from == 40  # the case needs its refinement
+    assert gait.energy <= fine.energy * 1.005, (gait.energy, fine.energy)
+    refined = [r for r in gait.solver.runs if r.label.startswith("refined mesh")]
+    assert len(refined) == 2 and all(r.converged for r in refined)
+    assert max(r.objective for r in refined) > 1.2 * min(r.objective for r in refined)  # the other basin is real
+    ev = gait.optimality
+    assert ev.energies[0] == pytest.approx(gait.energy, rel=1e-12)
+    # the N = 40 run it was refined from is the answer's own minimum, not listed as another
+    assert all(e > 1.01 * gait.energy for e in ev.energies[1:]), ev.energies
 
 
 def _small_loop_optimum(sw, s0, d, T=1.0):
