@@ -63,8 +63,8 @@ EPILOG_SHAPE = (
 )
 
 
-def _key_values(items: Sequence[str] | None, option: str) -> dict[str, float]:
-    """``{KEY: number}`` from repeated ``option KEY=VALUE`` arguments."""
+def _key_values(items: Sequence[str] | None, option: str) -> dict[str, Any]:
+    """``{KEY: number}`` from repeated ``option KEY=VALUE`` arguments; ``KEY=V1,V2,...`` gives a tuple (``link_lengths=1,2,1``)."""
     from .problem_file import INTEGER_PARAMETERS
 
     out = {}
@@ -74,8 +74,11 @@ def _key_values(items: Sequence[str] | None, option: str) -> dict[str, float]:
             raise GaitoptError(f"{option} takes KEY=VALUE, got {item!r}")
         key = key.strip()
         if key in out:  # the last one would silently win
-            raise InputError(f"{option} {key} is given twice ({out[key]:g} and {value.strip()}); give it once")
-        if key in INTEGER_PARAMETERS and value.strip().isdigit():  # n=6 links, not 6.0
+            first = ",".join(f"{v:g}" for v in out[key]) if isinstance(out[key], tuple) else f"{out[key]:g}"
+            raise InputError(f"{option} {key} is given twice ({first} and {value.strip()}); give it once")
+        if "," in value:  # a list, e.g. link_lengths=1,2,1
+            out[key] = tuple(parse_number(v, name=f"{key} entry") for v in value.split(","))
+        elif key in INTEGER_PARAMETERS and value.strip().isdigit():  # n=6 links, not 6.0
             out[key] = int(value)
         else:
             out[key] = parse_number(value, name=key)
@@ -197,6 +200,7 @@ def _cmd_brackets(args: argparse.Namespace) -> int:
 
 def _cmd_check(args: argparse.Namespace) -> int:
     sw = _model_from_args(args)
+    check_integer("--depth", args.depth, 2, lie.MAX_DEPTH)  # named as on the command line (the API's max_depth)
     report = controllability(sw, at=_shape_from_args(sw, args.at), max_depth=args.depth)
     # the explanation is one paragraph: wrapped, so that no line of a log is longer than 100 characters
     print("\n".join(textwrap.fill(line, 100) if len(line) > 100 else line for line in str(report).splitlines()))
@@ -515,15 +519,15 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("models", help="list the models with their shapes, bounds and reference shapes", epilog=EPILOG_MODELS, formatter_class=raw)
     p.set_defaults(func=_cmd_models)
 
-    for name, func, epilog, helptext, default_depth in (
-        ("brackets", _cmd_brackets, EPILOG_BRACKETS, "print the Lie bracket table of a model", 3),
-        ("check", _cmd_check, EPILOG_CHECK, "controllability report of a model (exit 1 if not gait controllable)", 4),
+    for name, func, epilog, helptext, default_depth, min_depth in (
+        ("brackets", _cmd_brackets, EPILOG_BRACKETS, "print the Lie bracket table of a model", 3, 1),
+        ("check", _cmd_check, EPILOG_CHECK, "controllability report of a model (exit 1 if not gait controllable)", 4, 2),
     ):
         p = sub.add_parser(name, help=helptext, epilog=epilog, formatter_class=raw)
         p.add_argument("model", choices=models.available(), help="model name")
         p.add_argument("--at", nargs="+", metavar="VALUE", help="shape (numbers or expressions like pi/4); default the reference shape")
-        p.add_argument("--depth", type=int, default=default_depth, help=f"deepest brackets (default {default_depth})")
-        p.add_argument("--param", action="append", metavar="KEY=VALUE", help="model parameter, e.g. drag_ratio=1.5 or c_perp=1.5 (repeatable)")
+        p.add_argument("--depth", type=int, default=default_depth, help=f"deepest brackets, {min_depth}..{lie.MAX_DEPTH} (default {default_depth})")
+        p.add_argument("--param", action="append", metavar="KEY=VALUE", help="model parameter, e.g. drag_ratio=1.5, c_perp=1.5 or link_lengths=1,2,1 (repeatable)")
         p.set_defaults(func=func)
 
     p = sub.add_parser("plan", help="plan a gait from a problem file", epilog=EPILOG_PLAN, formatter_class=raw)
@@ -588,7 +592,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--gait", metavar="GAIT.json", help="draw this gait's loop and compare its CCF estimate with its displacement")
     p.add_argument("--grid", type=int, default=31, help="grid points per axis (default 31)")
     p.add_argument("--dpi", type=int, default=120, help="resolution of the figure (default 120)")
-    p.add_argument("--param", action="append", metavar="KEY=VALUE", help="model parameter, e.g. c_perp=1.5 (repeatable)")
+    p.add_argument("--param", action="append", metavar="KEY=VALUE", help="model parameter, e.g. c_perp=1.5 or link_lengths=1,2,1 (repeatable)")
     p.set_defaults(func=_cmd_shape_space)
     return parser
 

@@ -7,6 +7,7 @@ Immutable data classes only; the machinery that makes them lives in ``planner`` 
 from __future__ import annotations
 
 import json
+import reprlib
 from dataclasses import asdict, dataclass, field, replace
 from enum import Enum
 from pathlib import Path
@@ -656,9 +657,21 @@ class Gait:
         Parameters
         ----------
         path
-            The file to write.
+            The file to write (a ``str`` or ``os.PathLike``).
+
+        Raises
+        ------
+        InputError
+            ``path`` is not a path, or the file cannot be written; the message names it.
         """
-        Path(path).write_text(json.dumps(self.to_dict(), indent=1))
+        from .limits import file_path
+
+        target = file_path(path, "gait")
+        text = json.dumps(self.to_dict(), indent=1)
+        try:
+            target.write_text(text)
+        except OSError as exc:
+            raise InputError(f"cannot write gait file {str(target)!r}: {exc.strerror or exc}") from None
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any], *, swimmer: Swimmer | None = None) -> "Gait":
@@ -871,13 +884,13 @@ def _int(data: Mapping[str, Any], key: str, lo: int, hi: int) -> int:
     return v
 
 
-def _array(data: Mapping[str, Any], key: str, shape: tuple[int, ...]) -> np.ndarray:
+def _array(data: Mapping[str, Any], key: str, shape: tuple[int, ...], why: str = "") -> np.ndarray:
     try:
         a = np.array(data[key], dtype=float)
     except (TypeError, ValueError):
         raise InputError(f"gait key {key!r} must be a regular array of numbers of shape {shape}") from None
     if a.shape != shape:
-        raise InputError(f"gait key {key!r} must have shape {shape} (from intervals, degree and the model), got {a.shape}")
+        raise InputError(f"gait key {key!r} must have shape {shape}{f' ({why})' if why else ''}, got {a.shape}")
     if not np.all(np.isfinite(a)):
         raise InputError(f"gait key {key!r} holds a value that is not finite")
     return a
@@ -938,7 +951,7 @@ def check_gait_dict(data: Any, swimmer: Swimmer | None = None) -> dict[str, Any]
             f"the gait was planned for {model!r} with parameters {dict(params)}, not for the given swimmer "
             f"{swimmer.name!r} with parameters {_plain(dict(swimmer.parameters))}"
         )
-    target = _array(data, "target", (3,))
+    target = _array(data, "target", (3,), "x, y, theta")
     cycles = _int(data, "cycles", 1, MAX_CYCLES)
     intervals = _int(data, "intervals", 1, MAX_INTERVALS * 3**MAX_REFINE)  # refined meshes grow (at most 3x each)
     degree = _int(data, "degree", 1, MAX_DEGREE)
@@ -951,12 +964,12 @@ def check_gait_dict(data: Any, swimmer: Swimmer | None = None) -> dict[str, Any]
         raise InputError(f"gait key 'status' must be one of {', '.join(s.value for s in Status)}, got {data['status']!r}")
     if data["scheme"] not in SCHEMES:
         raise InputError(f"gait key 'scheme' must be one of {', '.join(SCHEMES)}, got {data['scheme']!r}")
-    node_shapes = _array(data, "node_shapes", (intervals, degree + 1, swimmer.n_shape))
-    node_poses = _array(data, "node_poses", (intervals, degree + 1, 3))
+    node_shapes = _array(data, "node_shapes", (intervals, degree + 1, swimmer.n_shape), "from intervals, degree and the model")
+    node_poses = _array(data, "node_poses", (intervals, degree + 1, 3), "from intervals and degree")
     if data.get("mesh") is None:
         mesh = np.linspace(0.0, 1.0, intervals + 1)
     else:
-        mesh = _array(data, "mesh", (intervals + 1,))
+        mesh = _array(data, "mesh", (intervals + 1,), "intervals + 1")
         if mesh[0] != 0.0 or mesh[-1] != 1.0 or np.any(np.diff(mesh) <= 0):
             bad = int(np.argmax(np.diff(mesh) <= 0)) if np.any(np.diff(mesh) <= 0) else None
             where = f"mesh[{bad}] = {float(mesh[bad])!r} is followed by {float(mesh[bad + 1])!r}" if bad is not None else f"it runs from {float(mesh[0])!r} to {float(mesh[-1])!r}"
@@ -1004,6 +1017,8 @@ def _optional_record(data: Mapping[str, Any], key: str, build: Any) -> Any:
     value = data.get(key)
     if value is None:
         return None
+    if not isinstance(value, Mapping):
+        raise InputError(f"gait key {key!r} must be an object (as Gait.save writes it) or null, got {reprlib.repr(value)}")
     try:
         return build(value)
     except InputError:  # already names the key and what is accepted
@@ -1017,8 +1032,8 @@ def _form_fields(data: Mapping[str, Any], n: int) -> dict[str, Any]:
     periodic = data.get("periodic", True)
     if not isinstance(periodic, bool):
         raise InputError(f"gait key 'periodic' must be true or false, got {periodic!r}")
-    end_shape = None if data.get("end_shape") is None else _array(data, "end_shape", (n,))
-    direction = None if data.get("direction") is None else _array(data, "direction", (3,))
+    end_shape = None if data.get("end_shape") is None else _array(data, "end_shape", (n,), "one value per shape variable")
+    direction = None if data.get("direction") is None else _array(data, "direction", (3,), "weights on x, y, theta")
     if direction is not None:
         try:
             checked_direction(direction, "or null")

@@ -7,6 +7,9 @@ shipped problem needs (``docs/problem-files-safety.md`` lists them).
 
 from __future__ import annotations
 
+import math
+import os
+from pathlib import Path
 from typing import Any
 
 from .body import check_positive
@@ -34,6 +37,12 @@ MAX_DRAG_RATIO = 1e3
 # A cycle duration T lies in [MIN_DURATION, MAX_DURATION] (model time units): the energy
 # scales like 1 / T, and far outside (T = 1e300) the NLP's numbers leave double precision.
 MIN_DURATION, MAX_DURATION = 1e-6, 1e6
+# A target lies within MAX_TARGET_PER_CYCLE body lengths (Swimmer.length_scale) and turns by at
+# most MAX_TURN_PER_CYCLE rad per cycle, far beyond any gait of a library model (a few tenths of a
+# body length, under a radian): far outside, the NLP's numbers overflow (x = 1e308: NaN in every
+# row, a page of IPOPT warnings) or IPOPT runs to its iteration limit (theta = 1e10: 48 s).
+MAX_TARGET_PER_CYCLE = 100.0
+MAX_TURN_PER_CYCLE = 100.0
 SCALE_PARAMETERS = ("c_par", "c_perp", "length", "min_length", "max_length", "link_lengths")
 # An energy budget (max_energy) is at least MIN_ENERGY_BUDGET (model energy units): IPOPT holds the
 # energy row to 1e-10 (absolute), so a smaller budget is not met to 1%. Measured (session 21,
@@ -79,6 +88,34 @@ def check_limit(name: str, value: Any, where: str | None = None) -> None:
         raise InputError(f"{where or name} = {value} is above the limit {limit} (gaitopt.limits)")
 
 
+def check_target_reach(target: Any, length_scale: float, cycles: int) -> None:
+    """Refuse a target beyond :data:`MAX_TARGET_PER_CYCLE` body lengths or :data:`MAX_TURN_PER_CYCLE` rad per cycle.
+
+    Parameters
+    ----------
+    target
+        The pose ``(x, y, theta)`` (3 finite numbers).
+    length_scale
+        The swimmer's body length (:attr:`gaitopt.Swimmer.length_scale`).
+    cycles
+        The number of cycles K that reach it.
+
+    Raises
+    ------
+    InputError
+        The target is farther or turns more; the message names the value and the limit.
+    """
+    x, y, theta = (float(v) for v in target)
+    lengths = math.hypot(x, y) / length_scale
+    if lengths > MAX_TARGET_PER_CYCLE * cycles:
+        raise InputError(
+            f"target (x, y) = ({x:g}, {y:g}) is {lengths:g} body lengths away (a body length is {length_scale:g}): "
+            f"at most {MAX_TARGET_PER_CYCLE:g} per cycle over {cycles} cycle(s) (gaitopt.limits)"
+        )
+    if abs(theta) > MAX_TURN_PER_CYCLE * cycles:
+        raise InputError(f"target theta = {theta:g} rad turns more than {MAX_TURN_PER_CYCLE:g} rad per cycle over {cycles} cycle(s) (gaitopt.limits)")
+
+
 def check_duration(name: str, value: Any) -> float:
     """A cycle duration as a float in ``[MIN_DURATION, MAX_DURATION]``, or :class:`InputError`.
 
@@ -100,6 +137,31 @@ def check_duration(name: str, value: Any) -> float:
     return T
 
 
+def file_path(path: Any, kind: str) -> Path:
+    """``path`` as a :class:`~pathlib.Path`: a ``str`` or ``os.PathLike`` only.
+
+    An integer would be taken by :func:`open` for a file descriptor (and closed after use:
+    ``Gait.load(2)`` closed the process's stderr).
+
+    Parameters
+    ----------
+    path
+        The file's path.
+    kind
+        What the file is, for the message (``"problem"``, ``"gait"``, ...).
+
+    Raises
+    ------
+    InputError
+        ``path`` is neither a ``str`` nor ``os.PathLike``, or is empty.
+    """
+    if isinstance(path, os.PathLike):
+        path = os.fspath(path)
+    if not isinstance(path, str) or not path:
+        raise InputError(f"the {kind} file must be a path (a non-empty str or os.PathLike), got {path!r}")
+    return Path(path)
+
+
 def read_limited(path: Any, limit: int, kind: str) -> bytes:
     """The bytes of file ``path``, refusing one larger than ``limit`` (also an endless one like /dev/zero).
 
@@ -117,9 +179,9 @@ def read_limited(path: Any, limit: int, kind: str) -> bytes:
     OSError
         The file cannot be read.
     InputError
-        It holds more than ``limit`` bytes.
+        ``path`` is not a path (:func:`file_path`), or the file holds more than ``limit`` bytes.
     """
-    with open(path, "rb") as fh:
+    with open(file_path(path, kind), "rb") as fh:
         data = fh.read(limit + 1)
     if len(data) > limit:
         raise InputError(f"{kind} file {str(path)!r} is larger than {limit} bytes (gaitopt.limits)")
@@ -196,8 +258,9 @@ def check_model_scales(parameters: Any, where: str = "parameters") -> None:
         for v in values if isinstance(values, (list, tuple)) else (values,):
             if isinstance(v, (int, float)) and not isinstance(v, bool) and not MIN_SCALE <= v <= MAX_SCALE:
                 raise InputError(f"{where}.{key} = {v:g} is outside [{MIN_SCALE:g}, {MAX_SCALE:g}] (gaitopt.limits)")
-    c_par, c_perp = float(parameters.get("c_par", 1.0)), float(parameters.get("c_perp", 2.0))
-    if c_par > 0 and c_perp > 0 and not 1 / MAX_DRAG_RATIO <= c_perp / c_par <= MAX_DRAG_RATIO:
+    c_par, c_perp = parameters.get("c_par", 1.0), parameters.get("c_perp", 2.0)
+    numbers = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in (c_par, c_perp))  # else the model's own check
+    if numbers and c_par > 0 and c_perp > 0 and not 1 / MAX_DRAG_RATIO <= c_perp / c_par <= MAX_DRAG_RATIO:
         raise InputError(
             f"{where}: the drag ratio c_perp / c_par = {c_perp / c_par:g} is outside [{1 / MAX_DRAG_RATIO:g}, {MAX_DRAG_RATIO:g}] (gaitopt.limits)"
         )

@@ -33,6 +33,7 @@ from .body import Swimmer, check_integer
 from .controllability import controllability
 from .errors import InputError, PlanningError, UncontrollableError, UnknownNameError
 from .gait import Gait, SolverReport, StartReport, Status, Verification
+from .limits import check_target_reach
 from .options import Discretisation, SolverOptions
 from .problem import EndCondition, PlanningProblem, cycle_displacement, make_problem, validate_target
 from ._transcription import Transcription
@@ -264,6 +265,55 @@ def split_options(swimmer: Swimmer, options: Mapping[str, Any]) -> tuple[Plannin
     if "solver_options" in solver:
         solver["ipopt"] = solver.pop("solver_options")
     return problem, discretisation, SolverOptions(**solver)
+
+
+def check_planner(problem: PlanningProblem, discretisation: Discretisation, solver: SolverOptions) -> SolverOptions:
+    """Every check of :class:`Planner` on its three parts before it builds an NLP.
+
+    Also run for each group of a sweep when its file is loaded (:func:`gaitopt.sweeps.load_sweep`).
+
+    Parameters
+    ----------
+    problem
+        The planning problem.
+    discretisation
+        Its discretisation.
+    solver
+        The solver options.
+
+    Returns
+    -------
+    SolverOptions
+        ``solver``, with ``compile`` decided when it was left to the planner (``None``).
+
+    Raises
+    ------
+    InputError
+        A combination the planner does not take (compiling a free duration, a search the problem has no use for, ...).
+    UncontrollableError
+        The model is not gait controllable at the start (unless ``check_controllability`` is off).
+    """
+    if not isinstance(discretisation, Discretisation) or not isinstance(solver, SolverOptions):
+        raise InputError("discretisation must be a Discretisation and solver a SolverOptions")
+    if solver.compile and problem.free_duration:
+        raise InputError("compile=True needs a fixed duration; a free duration (objective 'time' or a range) uses CasADi's own derivatives")
+    check_search(problem, solver.search)
+    if solver.compile is None:
+        solver = replace(solver, compile=_compiles_by_default(problem))
+    if solver.check_controllability and _closed_path(problem):
+        # an open stroke moves at first order, where the scallop theorem does not reach
+        # up to the deepest brackets: the search stops at the first depth that spans se(2), so
+        # only a model about to be refused pays for them, and its verdict is not one of a
+        # default depth that a user could not change for plan
+        report = controllability(problem.swimmer, at=problem.nominal_start, max_depth=lie.MAX_DEPTH, check_bounds=False)
+        if not report.gait_controllable:
+            at = tuple(round(float(v), 6) for v in problem.nominal_start)
+            where = f"its reference shape {at} (the start is free: checked there)" if problem.free_start else f"s0 = {at}"
+            raise UncontrollableError(
+                f"{problem.swimmer.name} is not gait controllable at {where}: "
+                f"{report.explanation} (the API's check_controllability=False tries anyway)"
+            )
+    return solver
 
 
 class _Stage:
@@ -692,26 +742,7 @@ class Planner:
             raise InputError(f"Planner needs a PlanningProblem or a gaitopt Swimmer, got {type(problem).__name__}")
         discretisation = Discretisation() if discretisation is None else discretisation
         solver = SolverOptions() if solver is None else solver
-        if not isinstance(discretisation, Discretisation) or not isinstance(solver, SolverOptions):
-            raise InputError("discretisation must be a Discretisation and solver a SolverOptions")
-        if solver.compile and problem.free_duration:
-            raise InputError("compile=True needs a fixed duration; a free duration (objective 'time' or a range) uses CasADi's own derivatives")
-        check_search(problem, solver.search)
-        if solver.compile is None:
-            solver = replace(solver, compile=_compiles_by_default(problem))
-        if solver.check_controllability and _closed_path(problem):
-            # an open stroke moves at first order, where the scallop theorem does not reach
-            # up to the deepest brackets: the search stops at the first depth that spans se(2), so
-            # only a model about to be refused pays for them, and its verdict is not one of a
-            # default depth that a user could not change for plan
-            report = controllability(problem.swimmer, at=problem.nominal_start, max_depth=lie.MAX_DEPTH, check_bounds=False)
-            if not report.gait_controllable:
-                at = tuple(round(float(v), 6) for v in problem.nominal_start)
-                where = f"its reference shape {at} (the start is free: checked there)" if problem.free_start else f"s0 = {at}"
-                raise UncontrollableError(
-                    f"{problem.swimmer.name} is not gait controllable at {where}: "
-                    f"{report.explanation} (the API's check_controllability=False tries anyway)"
-                )
+        solver = check_planner(problem, discretisation, solver)
         self.problem: PlanningProblem = problem
         self.discretisation: Discretisation = discretisation
         self.options: SolverOptions = solver
@@ -1219,6 +1250,7 @@ def _checked_target(pb: PlanningProblem, target: Sequence[float] | None) -> np.n
         if target is None:
             raise InputError(f"objective={pb.objective!r} needs a target pose (x, y, theta)")
         g = validate_target(target)
+        check_target_reach(g, pb.swimmer.length_scale, pb.cycles)  # before an overflow in the NLP
         cycle_displacement(g, pb.cycles)  # a turn by a multiple of 2 pi while translating: no cycle reaches it
         return g
     if target is not None:

@@ -397,6 +397,9 @@ def parse_problem(data: Mapping[str, Any], p: str) -> ProblemFile:
     description = data.get("description", "")
     if not isinstance(description, str):
         raise file_error(p, "description must be a string")
+    control = next((c for c in description if not c.isprintable() and c not in "\n\t"), None)
+    if control is not None:  # the CLI prints it: a file's escape sequences must not reach the terminal
+        raise file_error(p, f"description must be printable text (newlines and tabs allowed), got the control character {control!r}")
 
     variables = file_variables(p, data)
 

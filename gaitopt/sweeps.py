@@ -157,6 +157,7 @@ def load_sweep(path: str | Path) -> SweepSpec:
         that a problem file would reject (the message names the key).
     """
     from . import models
+    from .planner import check_planner, split_options
     from .problem_file import parse_problem, read_toml
 
     p = str(path)
@@ -228,9 +229,17 @@ def load_sweep(path: str | Path) -> SweepSpec:
     for group in _groups(spec):  # every group's model must build (e.g. lengths inside the bounds)
         try:
             check_model_scales(_model_parameters(spec, group), "axes")
-            models.create(model, **_model_parameters(spec, group))
+            sw = models.create(model, **_model_parameters(spec, group))
         except GaitoptError as exc:
             raise file_error(p, f"axes give an invalid model {dict(group)}: {exc}") from None
+        # and its planner must take it (e.g. cycles > 1 with free strokes, an uncontrollable
+        # model): refused here, not as an error record in every task of the group
+        cycles = int(dict(group).get("cycles", spec.planner_options.get("cycles", 1)))
+        try:
+            check_planner(*split_options(sw, {**spec.planner_options, "cycles": cycles, "compile": False}))
+        except GaitoptError as exc:
+            where = f" (axes {dict(group)})" if group else ""
+            raise file_error(p, f"{exc}{where}") from None
     return spec
 
 

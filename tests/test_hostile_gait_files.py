@@ -3,6 +3,7 @@ and `gaitopt verify` checks the stored energy too."""
 
 import json
 import math
+import os
 
 import numpy as np
 import pytest
@@ -78,7 +79,7 @@ BAD_VALUES = [
     ("mesh", "decreasing", "'mesh' must increase from 0 to 1"),
     ("mesh", "nan", "'mesh' holds a value that is not finite"),
     ("mesh", [0.0, 1.0], "'mesh' must have shape (13,)"),
-    ("solver", [1], "'solver' is malformed"),
+    ("solver", [1], "'solver' must be an object (as Gait.save writes it) or null, got [1]"),
     ("solver", {"runs": 3}, "'solver' is malformed"),
     ("regularization", "lots", "'regularization' must be one of none"),
     ("regularization_weight", -1.0, "'regularization_weight' must be a non-negative number"),
@@ -159,6 +160,23 @@ def test_unreadable_paths(tmp_path, capsys):
         with pytest.raises(errors.InputError, match=message):
             Gait.load(path)
         assert message in run_cli(["verify", path], capsys, 2)
+
+
+@pytest.mark.parametrize("path", [2, None, 1.5, "", b"g.json"])
+def test_a_gait_path_that_is_not_a_path_is_refused_without_side_effects(saved, path):
+    # an integer was taken by open() for a file descriptor and closed: Gait.load(2) closed stderr
+    gait = Gait.from_dict(saved)
+    for call in (lambda: Gait.load(path), lambda: gait.save(path)):
+        with pytest.raises(errors.InputError, match="the gait file must be a path"):
+            call()
+    os.fstat(2)  # still open
+
+
+def test_a_gait_that_cannot_be_written_names_the_file(saved, tmp_path):
+    gait = Gait.from_dict(saved)
+    for path in (tmp_path / "missing" / "g.json", tmp_path):
+        with pytest.raises(errors.InputError, match=f"cannot write gait file '{path}'"):
+            gait.save(path)
 
 
 def test_top_level_not_a_mapping_in_from_dict():
@@ -290,3 +308,14 @@ def test_keys_that_no_problem_combines_are_refused(saved, tmp_path, edits, messa
     """An efficiency "free stroke" loaded as one (session 21's hostile user); make_problem refuses both."""
     with pytest.raises(errors.InputError, match=message):
         Gait.load(dump(tmp_path, {**json.loads(json.dumps(saved)), **edits}))
+
+
+@pytest.mark.parametrize("key, value", [("optimality", "x"), ("solver", 5), ("optimality", [1, 2])])
+def test_a_record_that_is_not_an_object_says_what_is_accepted(saved, key, value):
+    with pytest.raises(errors.InputError, match=f"gait key '{key}' must be an object \\(as Gait.save writes it\\) or null"):
+        Gait.from_dict(changed(saved, key, value))
+
+
+def test_a_target_of_the_wrong_size_says_what_it_holds(saved):
+    with pytest.raises(errors.InputError, match=r"gait key 'target' must have shape \(3,\) \(x, y, theta\), got \(1,\)"):
+        Gait.from_dict(changed(saved, "target", [0.05]))

@@ -45,3 +45,61 @@ def test_extreme_drag_ratio_axis_in_a_sweep(tmp_path):
 def test_an_overflowing_model_on_the_api_is_a_model_error(kwargs):
     with pytest.raises(errors.ModelError, match="not positive definite"):
         models.stretching(**kwargs)
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    (dict(c_perp=1e300), "parameters.c_perp = 1e+300 is outside [1e-06, 1e+06]"),
+    (dict(c_par=1e-5, c_perp=1e5), "the drag ratio c_perp / c_par = 1e+10 is outside"),
+])
+def test_models_create_checks_the_scales_as_a_problem_file_does(kwargs, message):
+    with pytest.raises(errors.InputError, match=message.replace("(", r"\(").replace("[", r"\[").replace("+", r"\+")):
+        models.create("stretching", **kwargs)
+
+
+@pytest.mark.parametrize("n", [17, 1000])
+def test_the_link_limit_holds_on_the_api_before_anything_is_built(n):
+    # n = 1000 used to build its SX chain for minutes
+    with pytest.raises(errors.InputError, match=f"n \\(number of links\\) = {n} is above the limit 16"):
+        models.nlink(n=n)
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    (dict(link_lengths=1.0), "link_lengths must be 3 positive link lengths, got 1.0"),
+    (dict(link_lengths="abc"), "link_lengths must be 3 positive link lengths, got 'abc'"),
+    (dict(link_lengths=[1, 2]), "link_lengths must be 3 positive link lengths, got [1, 2]"),
+    (dict(link_lengths=[[1, 2, 3]]), "link_lengths must be 3 positive link lengths"),
+    (dict(reference_shape=0.3), "reference_shape must be 2 joint angles (rad), got 0.3"),
+    (dict(reference_shape="ab"), "reference_shape must be 2 joint angles (rad), got 'ab'"),
+])
+def test_a_number_where_a_list_is_expected_is_an_input_error(kwargs, message):
+    with pytest.raises(errors.InputError) as info:
+        models.create("purcell", **kwargs)
+    assert message in str(info.value)
+
+
+@pytest.mark.parametrize("line, message", [
+    ("link_lengths = 1.0", "link_lengths must be 3 positive link lengths, got 1.0"),
+    ("reference_shape = 0.3", "reference_shape must be 2 joint angles (rad), got 0.3"),
+    ("c_par = [1]", "c_par must be a positive number, got (1.0,)"),
+])
+def test_a_number_where_a_list_is_expected_in_a_problem_file(tmp_path, capsys, line, message):
+    model = "stretching" if line.startswith("c_par") else "purcell"
+    path = write(tmp_path, f'model = "{model}"\n[parameters]\n{line}\n[target]\nx = 0.01\n')
+    assert message in run_cli(["plan", path, "--quiet"], capsys, 2)
+
+
+def test_a_number_for_a_list_on_the_command_line(capsys):
+    assert "link_lengths must be 3 positive link lengths, got 1.0" in run_cli(["brackets", "purcell", "--param", "link_lengths=1"], capsys, 2)
+
+
+def test_a_list_parameter_on_the_command_line(capsys):
+    from gaitopt.cli import main
+
+    tables = []
+    for lengths in ("1,1,1", "1,2,1"):
+        assert main(["brackets", "purcell", "--param", f"link_lengths={lengths}"]) == 0
+        tables.append(capsys.readouterr().out)
+    assert main(["brackets", "purcell"]) == 0
+    assert capsys.readouterr().out == tables[0]  # all 1: the default model
+    assert tables[1] != tables[0]  # a longer central link changes the brackets
+    assert "link_lengths must be 3 positive link lengths, got (1.0, 2.0)" in run_cli(["brackets", "purcell", "--param", "link_lengths=1,2"], capsys, 2)

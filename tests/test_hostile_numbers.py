@@ -81,3 +81,34 @@ def test_pi_and_e_cannot_be_redefined(tmp_path):
     path = write(tmp_path, BASE + '[variables]\npi = 3\n')
     with pytest.raises(errors.ProblemFileError, match="variable name 'pi'"):
         load_problem(path)
+
+
+@pytest.mark.parametrize("line, message", [
+    ("x = 1e308", "target (x, y) = (1e+308, 0) is 5e+307 body lengths away (a body length is 2): at most 100 per cycle"),
+    ("y = -250", "target (x, y) = (0, -250) is 125 body lengths away"),
+    ("theta = 1e10", "target theta = 1e+10 rad turns more than 100 rad per cycle over 1 cycle(s)"),
+])
+def test_a_target_beyond_any_gait_is_refused_before_anything_is_built(tmp_path, capsys, line, message):
+    # x = 1e308 overflowed into a page of NaN warnings; theta = 1e10 ran IPOPT for 48 s
+    path = write(tmp_path, f'model = "stretching"\n[target]\n{line}\n')
+    assert message in run_cli(["plan", path, "--quiet"], capsys, 2)
+
+
+def test_the_target_limit_grows_with_the_cycles():
+    import gaitopt
+    from gaitopt import models
+
+    with pytest.raises(errors.InputError, match="at most 100 per cycle over 2 cycle"):
+        gaitopt.plan(models.stretching(), (401.0, 0.0, 0.0), cycles=2)
+    with pytest.raises(errors.InputError, match="turns more than 100 rad per cycle over 3 cycle"):
+        gaitopt.Planner(models.stretching(), cycles=3, intervals=8, starts=1).solve((0.0, 0.0, -301.0))
+
+
+def test_a_description_with_control_characters_is_refused(tmp_path, capsys):
+    # the CLI prints the description: a data file's escape sequences must not reach the terminal
+    path = write(tmp_path, 'model = "stretching"\ndescription = "\\u001b[31mRED\\u0007"\n[target]\nx = 0.01\n')
+    assert "description must be printable text (newlines and tabs allowed), got the control character '\\x1b'" in run_cli(["plan", path, "--quiet"], capsys, 2)
+
+
+def test_check_names_its_depth_as_on_the_command_line(capsys):
+    assert "--depth must be an integer in 2..6, got 0" in run_cli(["check", "stretching", "--depth", "0"], capsys, 2)

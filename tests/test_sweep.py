@@ -142,6 +142,19 @@ def test_bad_sweep_files_are_rejected_before_any_task(tmp_path, change, match):
         load_sweep(path)
 
 
+@pytest.mark.parametrize("text, match", [
+    ('model = "stretching"\n[axes]\nx = [0.01]\ncycles = [1, 2]\n[gait]\nperiodic = false\n',
+     r"cycles must be 1, got 2 \(axes \{'cycles': 2.0\}\)"),
+    ('model = "scallop"\n[axes]\nx = [0.01]\n', "scallop is not gait controllable"),
+])
+def test_a_combination_the_planner_refuses_is_refused_when_the_sweep_is_loaded(tmp_path, text, match):
+    # each was an error record in every task of its group, and the sweep exited 0
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    with pytest.raises(errors.ProblemFileError, match=match):
+        load_sweep(path)
+
+
 def test_cli_sweep_and_atlas(serial, spec_file, tmp_path, capsys):
     out = tmp_path / "cli.jsonl"
     out.write_text(serial.path.read_text())
