@@ -63,10 +63,29 @@ SegmentBuilder = Callable[[ca.SX, ca.SX], Sequence[Segment]]
 T = TypeVar("T")
 
 
-def _as_float_vector(values: Any, name: str, size: int) -> np.ndarray:
-    arr = real_array(name, values, f"{size} numbers").reshape(-1)
+def float_vector(values: Any, name: str, size: int, expected: str | None = None) -> np.ndarray:
+    """``values`` as a flat float array of ``size`` entries (a row or column is flattened).
+
+    Parameters
+    ----------
+    values
+        The numbers.
+    name
+        How the message names them.
+    size
+        The number of entries.
+    expected
+        What is accepted, for the message (default ``"<size> numbers"``).
+
+    Raises
+    ------
+    InputError
+        Not real numbers (:func:`real_array`), or not ``size`` of them.
+    """
+    expected = expected or f"{size} numbers"
+    arr = real_array(name, values, expected).reshape(-1)
     if arr.size != size:
-        raise InputError(f"{name} must have {size} entries, got {arr.size}: {values!r}")
+        raise InputError(f"{name} must be {expected}, got {reprlib.repr(values)}")
     return arr
 
 
@@ -123,9 +142,9 @@ class Swimmer:
         check_positive("c_par", c_par)
         check_positive("c_perp", c_perp)
         check_positive("length_scale", length_scale)
-        lo = _as_float_vector(lower, "lower", n)
-        hi = _as_float_vector(upper, "upper", n)
-        ref = _as_float_vector(reference_shape, "reference_shape", n)
+        lo = float_vector(lower, "lower", n)
+        hi = float_vector(upper, "upper", n)
+        ref = float_vector(reference_shape, "reference_shape", n)
         for i, nm in enumerate(names):
             if not (np.isfinite(lo[i]) and np.isfinite(hi[i]) and lo[i] < hi[i]):
                 raise InputError(f"bounds of {nm} must be finite with lower < upper, got [{lo[i]}, {hi[i]}]")
@@ -265,7 +284,7 @@ class Swimmer:
         ShapeBoundsError
             An entry outside ``[lower, upper]`` (unless ``check_bounds=False``).
         """
-        arr = _as_float_vector(s, name, self.n_shape)
+        arr = float_vector(s, name, self.n_shape)
         for i, nm in enumerate(self.shape_names):
             if not np.isfinite(arr[i]):
                 raise InputError(f"{name}: {nm} = {arr[i]} is not finite")
@@ -388,7 +407,7 @@ class Swimmer:
             Whether a shape outside ``[lower, upper]`` is an error.
         """
         s = self.validate_shape(s, check_bounds=check_bounds)
-        g = _as_float_vector(pose, "pose", 3)
+        g = float_vector(pose, "pose", 3)
         if int(samples) < 2:
             raise InputError(f"samples must be >= 2, got {samples}")
         c, sn = np.cos(g[2]), np.sin(g[2])

@@ -712,8 +712,8 @@ class Gait:
         Raises
         ------
         InputError
-            The file cannot be read, is not UTF-8 JSON, is too large, or is not a gait;
-            the message names the file.
+            ``path`` is not a ``str`` or ``os.PathLike``; the file cannot be read, is not
+            UTF-8 JSON, is too large, or is not a gait; the message names the file.
         """
         from .limits import MAX_GAIT_FILE_BYTES, read_limited
 

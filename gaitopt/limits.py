@@ -8,9 +8,12 @@ shipped problem needs (``docs/problem-files-safety.md`` lists them).
 from __future__ import annotations
 
 import math
+import numbers
 import os
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from .body import check_positive
 from .errors import InputError
@@ -234,7 +237,12 @@ def check_energy_budget(value: Any) -> float:
     return budget
 
 
-def check_model_scales(parameters: Any, where: str = "parameters") -> None:
+def _real(value: Any) -> bool:
+    """Whether ``value`` is a real number (numpy's too), not a bool."""
+    return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
+
+
+def check_model_scales(parameters: Any, where: str = "parameters", ratio: bool = True) -> None:
     """Refuse lengths and drag coefficients outside the documented range, and extreme drag ratios.
 
     Parameters
@@ -244,6 +252,9 @@ def check_model_scales(parameters: Any, where: str = "parameters") -> None:
         sequences of numbers).
     where
         How the message names the table.
+    ratio
+        Whether the drag ratio is checked too (files and the CLI; not the API's
+        :func:`gaitopt.models.create`, whose factories take any ratio).
 
     Raises
     ------
@@ -255,12 +266,20 @@ def check_model_scales(parameters: Any, where: str = "parameters") -> None:
         if key not in parameters:
             continue
         values = parameters[key]
-        for v in values if isinstance(values, (list, tuple)) else (values,):
-            if isinstance(v, (int, float)) and not isinstance(v, bool) and not MIN_SCALE <= v <= MAX_SCALE:
-                raise InputError(f"{where}.{key} = {v:g} is outside [{MIN_SCALE:g}, {MAX_SCALE:g}] (gaitopt.limits)")
+        try:
+            flat = np.ravel(np.asarray(values, dtype=object))  # a number, a sequence or an array
+        except ValueError:  # ragged: the model's own check
+            continue
+        for v in flat:
+            if _real(v) and not MIN_SCALE <= float(v) <= MAX_SCALE:
+                raise InputError(f"{where}.{key} = {float(v):g} is outside [{MIN_SCALE:g}, {MAX_SCALE:g}] (gaitopt.limits)")
+    if not ratio:
+        return
     c_par, c_perp = parameters.get("c_par", 1.0), parameters.get("c_perp", 2.0)
-    numbers = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in (c_par, c_perp))  # else the model's own check
-    if numbers and c_par > 0 and c_perp > 0 and not 1 / MAX_DRAG_RATIO <= c_perp / c_par <= MAX_DRAG_RATIO:
+    if not (_real(c_par) and _real(c_perp)):  # the model's own check
+        return
+    c_par, c_perp = float(c_par), float(c_perp)
+    if c_par > 0 and c_perp > 0 and not 1 / MAX_DRAG_RATIO <= c_perp / c_par <= MAX_DRAG_RATIO:
         raise InputError(
             f"{where}: the drag ratio c_perp / c_par = {c_perp / c_par:g} is outside [{1 / MAX_DRAG_RATIO:g}, {MAX_DRAG_RATIO:g}] (gaitopt.limits)"
         )

@@ -15,7 +15,7 @@ from typing import Any, Callable, Sequence
 import casadi as ca
 import numpy as np
 
-from .body import Segment, Swimmer, check_integer, check_positive, degrees_hint, real_array
+from .body import Segment, Swimmer, check_integer, check_positive, degrees_hint, float_vector
 from .limits import check_limit, check_model_scales
 from .errors import InputError, UnknownNameError
 
@@ -24,14 +24,6 @@ SIGMA_RANGE = (pi / 12, 11 * pi / 12)
 
 def _direction(angle: Any) -> ca.SX:
     return ca.vertcat(ca.cos(angle), ca.sin(angle))
-
-
-def _numbers(name: str, value: Any, count: int, expected: str) -> tuple[float, ...]:
-    """``value`` as ``count`` real numbers; an :class:`InputError` naming ``name`` and ``expected`` otherwise."""
-    arr = real_array(name, value, expected)
-    if arr.ndim != 1 or arr.size != count:
-        raise InputError(f"{name} must be {expected}, got {value!r}")
-    return tuple(float(v) for v in arr)
 
 
 def _range(name: str, value: Sequence[float]) -> tuple[float, float]:
@@ -433,7 +425,7 @@ def _chain(
     """The chain of :func:`nlink`; ``recorded`` names the parameters that rebuild it."""
     n = check_integer("n (number of links)", n, 2)
     check_limit("n", n, "n (number of links)")  # before anything is built: the chain's SX grows with n^2
-    lengths = _numbers("link_lengths", link_lengths, n, f"{n} positive link lengths") if link_lengths is not None else (1.0,) * n
+    lengths = tuple(float_vector(link_lengths, "link_lengths", n, f"{n} positive link lengths")) if link_lengths is not None else (1.0,) * n
     for k, l in enumerate(lengths):
         check_positive(f"link_lengths[{k}]", l)
     f = check_integer("frame_link", (n - 1) // 2 if frame_link is None else frame_link, 0, n - 1)
@@ -441,7 +433,7 @@ def _chain(
     if reference_shape is None:
         ref = tuple(pi / 6 * (-1) ** k for k in range(n - 1))
     else:
-        ref = _numbers("reference_shape", reference_shape, n - 1, f"{n - 1} joint angles (rad)")
+        ref = tuple(float_vector(reference_shape, "reference_shape", n - 1, f"{n - 1} joint angles (rad)"))
 
     def segments(s: ca.SX, eta: ca.SX) -> list[Segment]:
         headings: list[Any] = [0] * n
@@ -511,8 +503,8 @@ def create(name: str, **parameters: Any) -> Swimmer:
         ``name`` is not a library model, or a parameter is not one of the model's.
     InputError
         A parameter's value is not accepted: lengths and drag coefficients outside
-        ``[MIN_SCALE, MAX_SCALE]`` or an extreme drag ratio (:mod:`gaitopt.limits`), as in a
-        problem file, and each factory's own checks.
+        ``[MIN_SCALE, MAX_SCALE]`` (:mod:`gaitopt.limits`), as in a problem file, and each
+        factory's own checks.
     """
     if name not in _FACTORIES:
         raise UnknownNameError(f"unknown model {name!r}; available: {', '.join(_FACTORIES)}")
@@ -523,5 +515,5 @@ def create(name: str, **parameters: Any) -> Swimmer:
     for key in parameters:
         if key not in accepted:
             raise UnknownNameError(f"model {name!r} has no parameter {key!r}; accepted: {', '.join(accepted)}")
-    check_model_scales(parameters)
+    check_model_scales(parameters, ratio=False)  # the ratio as the factories take it: Gait.load rebuilds any saved model
     return factory(**parameters)

@@ -61,6 +61,7 @@ A user-given gait (:func:`gaitopt.simulate_gait`) replaces ``[target]`` and ``[g
 from __future__ import annotations
 
 import tomllib
+import unicodedata
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
@@ -73,7 +74,7 @@ from .body import Swimmer, check_positive
 from .errors import InputError, ProblemFileError
 from .gait import Gait
 from .ipopt_options import check_solver_options
-from .limits import MAX_FILE_BYTES, MAX_LINKS, check_limit, check_model_scales, read_limited
+from .limits import MAX_FILE_BYTES, MAX_LINKS, check_limit, check_model_scales, check_target_reach, read_limited
 from .options import DEFAULT_SHAPE_TOLERANCE, DEFAULT_TOLERANCE, Discretisation, SolverOptions
 from ._arithmetic import CONSTANTS, parse_number
 from ._simulate import DEFAULT_ATOL, DEFAULT_RTOL
@@ -349,6 +350,9 @@ def resolve_drag_ratio(parameters: Mapping[str, Any], where: str = "parameters")
     if isinstance(ratio, bool) or not isinstance(ratio, (int, float)) or not 0 < ratio < float("inf"):
         raise InputError(f"{where}.drag_ratio must be a positive number (C_perp / C_par), got {ratio!r}")
     c_par = out.get("c_par", 1.0)
+    for key in ("c_par", "c_perp"):
+        if key in out and (isinstance(out[key], bool) or not isinstance(out[key], (int, float))):
+            raise InputError(f"{where}.{key} must be a positive number, got {out[key]!r}")
     if "c_perp" in out:
         if not abs(out["c_perp"] - ratio * c_par) <= 1e-12 * abs(ratio * c_par):
             raise InputError(
@@ -397,7 +401,7 @@ def parse_problem(data: Mapping[str, Any], p: str) -> ProblemFile:
     description = data.get("description", "")
     if not isinstance(description, str):
         raise file_error(p, "description must be a string")
-    control = next((c for c in description if not c.isprintable() and c not in "\n\t"), None)
+    control = next((c for c in description if unicodedata.category(c) == "Cc" and c not in "\n\t"), None)
     if control is not None:  # the CLI prints it: a file's escape sequences must not reach the terminal
         raise file_error(p, f"description must be printable text (newlines and tabs allowed), got the control character {control!r}")
 
@@ -541,6 +545,7 @@ def parse_problem(data: Mapping[str, Any], p: str) -> ProblemFile:
         raise file_error(p, f"[discretisation]: {exc}") from None
     if target is not None:
         try:  # a turn by a multiple of 2 pi while translating has no cycle displacement
+            check_target_reach(target, problem.swimmer.length_scale, problem.cycles)
             cycle_displacement(np.asarray(target, float), problem.cycles)
         except InputError as exc:
             raise file_error(p, f"[target]: {exc}") from None

@@ -50,7 +50,7 @@ import numpy as np
 
 from .body import check_integer
 from .errors import GaitoptError, InputError, ResultsFileError
-from .limits import MAX_AXIS_VALUES, MAX_CYCLES, MAX_TASKS, check_model_scales
+from .limits import MAX_AXIS_VALUES, MAX_CYCLES, MAX_TASKS, check_model_scales, check_target_reach
 from .problem import TARGET_FREE_OBJECTIVES
 from .problem_file import TOP, Key, file_error, file_variables, number_in_file
 
@@ -226,20 +226,31 @@ def load_sweep(path: str | Path) -> SweepSpec:
         if name in numeric_params:
             params.pop(name, None)
     spec = SweepSpec(p, model, params, axes, {**pb.planner_options, "compile": compile_}, chunk, str(data.get("description", "")))
+    # "auto" is decided where a task runs (run_chunk); left to the planner's default here
+    compile_check = {True: True, False: False}.get(compile_, None)
+    controllable: set[str] = set()  # the model parameters whose verdict was checked (it does not depend on the cycles)
     for group in _groups(spec):  # every group's model must build (e.g. lengths inside the bounds)
+        params = _model_parameters(spec, group)
         try:
-            check_model_scales(_model_parameters(spec, group), "axes")
-            sw = models.create(model, **_model_parameters(spec, group))
+            check_model_scales(params, "axes")
+            sw = models.create(model, **params)
         except GaitoptError as exc:
             raise file_error(p, f"axes give an invalid model {dict(group)}: {exc}") from None
         # and its planner must take it (e.g. cycles > 1 with free strokes, an uncontrollable
-        # model): refused here, not as an error record in every task of the group
+        # model, its farthest target): refused here, not as an error record in every task
         cycles = int(dict(group).get("cycles", spec.planner_options.get("cycles", 1)))
+        key = json.dumps(params, sort_keys=True, default=list)
+        options = {**spec.planner_options, "cycles": cycles, "compile": compile_check}
+        if key in controllable:
+            options["check_controllability"] = False
         try:
-            check_planner(*split_options(sw, {**spec.planner_options, "cycles": cycles, "compile": False}))
+            check_planner(*split_options(sw, options))
+            far = [max(spec.axes[name], key=abs) for name in TARGET_AXES]  # the grid's farthest point, in each coordinate
+            check_target_reach(far, sw.length_scale, cycles)
         except GaitoptError as exc:
             where = f" (axes {dict(group)})" if group else ""
             raise file_error(p, f"{exc}{where}") from None
+        controllable.add(key)
     return spec
 
 

@@ -1,8 +1,10 @@
 """Issue 16, kind 12: extreme model parameters are refused with their name, or reported as a
 non-physical model, never a LinAlgError or OverflowError."""
 
+import numpy as np
 import pytest
 
+import gaitopt
 from gaitopt import errors, models
 from gaitopt.problem_file import load_problem
 from gaitopt.sweeps import load_sweep
@@ -47,13 +49,26 @@ def test_an_overflowing_model_on_the_api_is_a_model_error(kwargs):
         models.stretching(**kwargs)
 
 
-@pytest.mark.parametrize("kwargs, message", [
-    (dict(c_perp=1e300), "parameters.c_perp = 1e+300 is outside [1e-06, 1e+06]"),
-    (dict(c_par=1e-5, c_perp=1e5), "the drag ratio c_perp / c_par = 1e+10 is outside"),
+@pytest.mark.parametrize("name, kwargs, message", [
+    ("stretching", dict(c_perp=1e300), "parameters.c_perp = 1e+300 is outside [1e-06, 1e+06]"),
+    ("stretching", dict(c_perp=np.float32(1e-30)), "parameters.c_perp = 1e-30 is outside"),
+    ("purcell", dict(link_lengths=np.array([1e300, 1.0, 1.0])), "parameters.link_lengths = 1e+300 is outside"),
 ])
-def test_models_create_checks_the_scales_as_a_problem_file_does(kwargs, message):
-    with pytest.raises(errors.InputError, match=message.replace("(", r"\(").replace("[", r"\[").replace("+", r"\+")):
-        models.create("stretching", **kwargs)
+def test_models_create_checks_the_scales_as_a_problem_file_does(name, kwargs, message):
+    with pytest.raises(errors.InputError) as info:
+        models.create(name, **kwargs)
+    assert message in str(info.value)
+
+
+def test_a_saved_gait_of_any_drag_ratio_loads_again(tmp_path):
+    # models.create, which Gait.load rebuilds the model with, takes the ratios the factories take
+    # (files refuse c_perp / c_par beyond 1000; the API's models.stretching(c_perp=5000) does not)
+    sw = models.stretching(c_perp=5000.0)
+    gait = gaitopt.simulate_gait(sw, np.array([[0.8, 1.0, 1.0], [0.9, 1.1, 1.0], [0.8, 1.2, 1.1], [0.8, 1.0, 1.0]]), 1.0)
+    gait.save(tmp_path / "g.json")
+    again = gaitopt.Gait.load(tmp_path / "g.json")
+    assert again.swimmer.parameters["c_perp"] == 5000.0
+    assert again.energy == gait.energy
 
 
 @pytest.mark.parametrize("n", [17, 1000])
@@ -67,7 +82,6 @@ def test_the_link_limit_holds_on_the_api_before_anything_is_built(n):
     (dict(link_lengths=1.0), "link_lengths must be 3 positive link lengths, got 1.0"),
     (dict(link_lengths="abc"), "link_lengths must be 3 positive link lengths, got 'abc'"),
     (dict(link_lengths=[1, 2]), "link_lengths must be 3 positive link lengths, got [1, 2]"),
-    (dict(link_lengths=[[1, 2, 3]]), "link_lengths must be 3 positive link lengths"),
     (dict(reference_shape=0.3), "reference_shape must be 2 joint angles (rad), got 0.3"),
     (dict(reference_shape="ab"), "reference_shape must be 2 joint angles (rad), got 'ab'"),
 ])
@@ -90,6 +104,10 @@ def test_a_number_where_a_list_is_expected_in_a_problem_file(tmp_path, capsys, l
 
 def test_a_number_for_a_list_on_the_command_line(capsys):
     assert "link_lengths must be 3 positive link lengths, got 1.0" in run_cli(["brackets", "purcell", "--param", "link_lengths=1"], capsys, 2)
+    # a list for a drag coefficient beside drag_ratio (which multiplies it) was a TypeError traceback
+    assert "--param.c_par must be a positive number, got (1.0, 2.0)" in run_cli(
+        ["brackets", "purcell", "--param", "c_par=1,2", "--param", "drag_ratio=2"], capsys, 2
+    )
 
 
 def test_a_list_parameter_on_the_command_line(capsys):

@@ -91,7 +91,16 @@ def test_pi_and_e_cannot_be_redefined(tmp_path):
 def test_a_target_beyond_any_gait_is_refused_before_anything_is_built(tmp_path, capsys, line, message):
     # x = 1e308 overflowed into a page of NaN warnings; theta = 1e10 ran IPOPT for 48 s
     path = write(tmp_path, f'model = "stretching"\n[target]\n{line}\n')
+    with pytest.raises(errors.ProblemFileError) as info:
+        load_problem(path)  # the file is refused as it is read, before a planner exists
+    assert message in str(info.value)
     assert message in run_cli(["plan", path, "--quiet"], capsys, 2)
+
+
+def test_a_sweep_grid_beyond_any_gait_is_refused_when_loaded(tmp_path):
+    path = write(tmp_path, 'model = "stretching"\n[axes]\nx = [0.01, 1e308]\n', "s.toml")
+    with pytest.raises(errors.ProblemFileError, match="5e\\+307 body lengths away"):
+        load_sweep(path)
 
 
 def test_the_target_limit_grows_with_the_cycles():
@@ -108,6 +117,9 @@ def test_a_description_with_control_characters_is_refused(tmp_path, capsys):
     # the CLI prints the description: a data file's escape sequences must not reach the terminal
     path = write(tmp_path, 'model = "stretching"\ndescription = "\\u001b[31mRED\\u0007"\n[target]\nx = 0.01\n')
     assert "description must be printable text (newlines and tabs allowed), got the control character '\\x1b'" in run_cli(["plan", path, "--quiet"], capsys, 2)
+    # other characters that are not printable ASCII are text: a no-break space, a zero-width joiner
+    path = write(tmp_path, 'model = "stretching"\ndescription = "0.5\\u00a0BL \\u200d"\n[target]\nx = 0.01\n')
+    assert load_problem(path).description == "0.5\u00a0BL \u200d"
 
 
 def test_check_names_its_depth_as_on_the_command_line(capsys):

@@ -146,6 +146,7 @@ def test_bad_sweep_files_are_rejected_before_any_task(tmp_path, change, match):
     ('model = "stretching"\n[axes]\nx = [0.01]\ncycles = [1, 2]\n[gait]\nperiodic = false\n',
      r"cycles must be 1, got 2 \(axes \{'cycles': 2.0\}\)"),
     ('model = "scallop"\n[axes]\nx = [0.01]\n', "scallop is not gait controllable"),
+    ('model = "stretching"\n[axes]\nx = [0.01]\n[gait]\nduration = [0.5, 2.0]\n[discretisation]\ncompile = true\n', "compile=True needs a fixed duration"),
 ])
 def test_a_combination_the_planner_refuses_is_refused_when_the_sweep_is_loaded(tmp_path, text, match):
     # each was an error record in every task of its group, and the sweep exited 0
