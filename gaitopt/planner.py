@@ -115,6 +115,11 @@ _CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 # (0, 0.4, 0), K = 3, whose 39.42 failed verification on N = 40; the default barrier's
 # re-solve on N = 47 ended at 49.94).
 _LEFT_BASIN_RTOL = 0.01
+# A converged minimum more than 1% cheaper than the best verified one, that failed verification
+# (its mesh too coarse for it), is refined before the verified one is returned (measured,
+# session 25: Purcell of body length 2 to (0.1, 0.1, 0.25), 28.18 failed on N = 40 and the
+# default plan returned a verified 29.43).
+_UNVERIFIED_CHEAPER = 0.01
 # The growth step of the efficiency's search (search="growth"): its best optimum d* (on the
 # base mesh) solved again with the displacement held at d >= GROWTH d*, which is the
 # energy-optimal gait there, and then freed. The candidate loops through the start shape reach
@@ -842,6 +847,9 @@ class Planner:
         fallback: list[_Attempt] | None = None
         unverified = False  # whether the retry ran
         origin: _Attempt | None = None  # the first mesh's run that the answer is (or was refined from)
+        # a verified minimum of the first mesh kept aside while a cheaper one, which failed
+        # verification there, is refined (_UNVERIFIED_CHEAPER); with its stage
+        verified: tuple[_Candidate, _Stage] | None = None
         while True:
             # a failed re-solve on a refined mesh leaves the rest to the search with repeated strokes, when it will run
             second_search_follows = refinements > 0 and not strokes and screened is not None and self.problem.needs_target and _has_loops(self.problem)
@@ -861,11 +869,17 @@ class Planner:
                     attempts = [replace(a, label=f"{a.label}, grown gait", grown=True) for a in attempts]
                 runs += [stage.report(a) for a in attempts]
                 reported += attempts
-            chosen = self._select(stage, attempts, g_star)
+            chosen, cheaper = self._select(stage, attempts, g_star)
             if refinements == 0:
+                if cheaper is not None and chosen.status is Status.OPTIMAL and self.problem.needs_target and self.options.refine > 0:
+                    verified, chosen = (chosen, stage), cheaper  # refine the cheaper one; the verified one stands by
                 origin = chosen.attempt
                 if origin.grown:
                     fallback = [a for a in attempts if not a.grown]
+            if verified is not None and chosen.status is not Status.OPTIMAL and (
+                chosen.status is Status.NOT_CONVERGED or refinements >= self.options.refine
+            ):
+                break  # the cheaper minimum's refinement failed: the verified one is the answer (below)
             if chosen.status is not Status.OPTIMAL and not strokes and screened is not None and self.problem.needs_target and _has_loops(self.problem) and (
                 chosen.status is Status.NOT_CONVERGED or refinements >= self.options.refine
             ):
@@ -894,6 +908,8 @@ class Planner:
             stage = self._refine(stage, defects)
             refinements += 1
             build_time += stage.build_time
+        if verified is not None and (chosen.status is not Status.OPTIMAL or verified[0].attempt.objective <= chosen.attempt.objective):
+            (chosen, stage), origin = verified, verified[0].attempt
         if chosen.status is Status.OPTIMAL:
             if chosen.attempt.label != guesses.STILL_LABEL:  # no warm start for the next target: it has no loop
                 stage.remember(chosen.attempt, g_c)
@@ -924,8 +940,8 @@ class Planner:
         for a maximised objective's refinement). ``other_barrier``: whether a refinement's re-solve
         that fails is tried again with the other barrier (not for a growth step's gait, which the
         search's best replaces: measured, Purcell's fixed start, 2 x 300 iterations on N = 210, 36 s).
-        ``refined_from``: the objective of the refined gait; a re-solve of an energy that converges
-        more than :data:`_LEFT_BASIN_RTOL` above it is tried with the other barrier too.
+        ``refined_from``: the objective of the refined gait; a re-solve of a minimised objective
+        that converges more than :data:`_LEFT_BASIN_RTOL` above it is tried with the other barrier too.
         """
         pb, tr = self.problem, stage.transcription
         p = tr.parameters(g_c)
@@ -1069,8 +1085,9 @@ class Planner:
     ) -> OptimalityEvidence:
         """What the search found: the distinct converged minima on the final mesh, then coarse ones not refined.
 
-        For an energy: the runs of every mesh but the first mesh's run ``origin`` that the answer
-        was refined from (and its equals there), which is the answer's own minimum.
+        For a minimised objective: the runs of every mesh but the first mesh's run ``origin``
+        that the answer was refined from (and its equals there), which is the answer's own
+        minimum unless the answer's objective is more than :data:`_LEFT_BASIN_RTOL` from it.
 
         For a maximised objective: the returned run's value (if it converged), then the other distinct optima
         of the first mesh (not the run ``origin``, by default ``chosen``, that is the answer or was
@@ -1104,10 +1121,10 @@ class Planner:
             )
         K = pb.cycles
         # the first mesh's run that a converged answer was refined from (and its equals there) is
-        # that answer's minimum, not another one
+        # that answer's minimum, not another one, unless the answer left its basin (_LEFT_BASIN_RTOL)
         kept = [r for r in runs if r.converged]
-        if origin is not None and origin != chosen and runs[chosen].converged:
-            o = runs[origin]
+        o = runs[origin] if origin is not None and origin != chosen else None
+        if o is not None and runs[chosen].converged and abs(runs[chosen].objective - o.objective) <= _LEFT_BASIN_RTOL * abs(o.objective):
             kept = [r for r in kept if r.intervals != o.intervals or abs(r.objective - o.objective) > _search.DISTINCT_RTOL * abs(o.objective)]
         if screened is None:
             labels = {r.label for r in runs}
@@ -1134,9 +1151,12 @@ class Planner:
     def _validate_target(self, target: Sequence[float] | None) -> np.ndarray | None:
         return _checked_target(self.problem, target)
 
-    def _select(self, stage: _Stage, attempts: list[_Attempt], g_star: np.ndarray | None) -> _Candidate:
+    def _select(self, stage: _Stage, attempts: list[_Attempt], g_star: np.ndarray | None) -> tuple[_Candidate, _Candidate | None]:
         """The cheapest converged run that passes verification; else the cheapest converged, else the least infeasible.
 
+        With it, the cheapest converged run when that one failed verification and is cheaper
+        than the verified one by more than :data:`_UNVERIFIED_CHEAPER` (else ``None``): the
+        solve refines it, keeping the verified one in case it fails.
         For a maximised displacement only the best converged run counts: a worse local
         optimum that verifies is not the answer (the best one is refined instead).
         """
@@ -1147,11 +1167,12 @@ class Planner:
         for a in converged:
             c = stage.candidate(a, g_star)
             if c.status is Status.OPTIMAL:
-                return c
+                cheaper = first_failed is not None and first_failed.attempt.objective < (1 - _UNVERIFIED_CHEAPER) * a.objective
+                return c, first_failed if cheaper else None
             first_failed = first_failed or c
         if first_failed is not None:
-            return first_failed
-        return stage.candidate(min(attempts, key=lambda a: a.violation), g_star)
+            return first_failed, None
+        return stage.candidate(min(attempts, key=lambda a: a.violation), g_star), None
 
     def _refine(self, stage: _Stage, defects: np.ndarray) -> _Stage:
         """The stage on a mesh refined around the worst intervals of a failed gait, given their ``defects`` (:func:`refined_mesh`). Built once per mesh."""

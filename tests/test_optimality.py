@@ -286,3 +286,18 @@ def test_the_still_gait_is_no_warm_start_nor_taken_where_the_shape_must_move(lib
     end = library["purcell"].reference_shape + np.array([0.2, -0.1])
     moving = gaitopt.plan(library["purcell"], (0.0, 0.0, 0.0), periodic=False, end=end, starts=2)
     assert guesses.STILL_LABEL not in [r.label for r in moving.solver.runs] and moving.energy > 1e-6
+
+
+@pytest.mark.slow
+def test_a_cheaper_minimum_that_fails_verification_is_refined_before_a_verified_one_is_returned():
+    # session 25: Purcell of body length 2 to (0.1, 0.1, 0.25); on N = 40 the cheapest minimum
+    # (28.18) failed verification and a verified 29.43 was returned
+    sw = gaitopt.models.purcell(link_lengths=(2 / 3, 2 / 3, 2 / 3))
+    target = (0.1, 0.1, 0.25)
+    unrefined = gaitopt.plan(sw, target, refine=0)
+    gait = gaitopt.plan(sw, target)
+    assert gait.solver.refined_from == 40
+    assert gait.energy < 0.99 * unrefined.energy, (gait.energy, unrefined.energy)
+    base = [r for r in gait.solver.runs if r.intervals == 40 and r.converged]
+    assert min(r.objective for r in base) < 0.99 * unrefined.energy  # the minimum it was refined from
+    assert gait.optimality.energies[0] == pytest.approx(gait.energy, rel=1e-12)
