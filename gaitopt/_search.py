@@ -101,13 +101,17 @@ def reversed_gait(gait: Gait) -> Gait:
 # ---------------------------------------------------------------------- screening
 COARSE_INTERVALS = 12
 # Loose settings of the coarse screen: its energies only rank the local minima (the coarse
-# mesh is itself ~0.5% off). Its iteration limit is the full mesh's (300): the best loop of
-# a large target can need more than 100 iterations on N = 12, and a loop stopped early is
-# ranked by an unconverged energy. benchmarks/coarse_iterations.py: with 100, the default
-# plans of stretching forward 0.5 and 0.7 and sliding forward 0.5 ended 15-26% above their
-# energies with 300 (21.20, 38.56, 27.60 against 18.45, 30.72, 21.87); 200 still missed
-# sliding's. The README main problem's loops all converge within 100: its time does not
-# move. (60 had missed telescopic (0.2, 0.2, 0.2), K = 2, on benchmarks/optimality.py.)
+# mesh is itself ~0.5% off). Its iteration limit is that of the full mesh's default IPOPT
+# options (300): the best loop of a large target can need more than 100 iterations on N = 12,
+# and a loop stopped early is ranked by an unconverged energy. benchmarks/coarse_iterations.py
+# (10 large targets): with 100, the default plans of stretching forward 0.5 and 0.7 and
+# sliding forward 0.5 ended 15-26% above their energies with 300 (21.20, 38.56, 27.60 against
+# 18.45, 30.72, 21.87), three more 0.3-4%; 200 still missed sliding's. The screen is chaotic
+# all the same: Purcell of body length 2 to (0.1, 0.1, 0.25) ends at 28.03 with 200 or 300,
+# 26.52 with 100 (an unconverged coarse loop that refined into a better basin). The README
+# main problem's loops all converge within 100: its energy is the same and its time within
+# the noise (2.57, 2.20, 2.17 s with 100, 200, 300 in one run). (60 had missed telescopic
+# (0.2, 0.2, 0.2), K = 2, on benchmarks/optimality.py.)
 COARSE_OPTIONS: dict[str, Any] = {
     "tol": 1e-6,
     "acceptable_tol": 1e-4,
