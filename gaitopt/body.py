@@ -82,10 +82,11 @@ def float_vector(values: Any, name: str, size: int, expected: str | None = None)
     InputError
         Not real numbers (:func:`real_array`), or not ``size`` of them.
     """
-    expected = expected or f"{size} numbers"
-    arr = real_array(name, values, expected).reshape(-1)
+    arr = real_array(name, values, expected or f"{size} numbers").reshape(-1)
     if arr.size != size:
-        raise InputError(f"{name} must be {expected}, got {reprlib.repr(values)}")
+        if expected:
+            raise InputError(f"{name} must be {expected}, got {reprlib.repr(values)}")
+        raise InputError(f"{name} must have {size} entries, got {arr.size}: {values!r}")
     return arr
 
 
