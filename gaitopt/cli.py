@@ -78,7 +78,7 @@ def _key_values(items: Sequence[str] | None, option: str) -> dict[str, Any]:
             raise InputError(f"{option} {key} is given twice ({first} and {value.strip()}); give it once")
         if "," in value:  # a list, e.g. link_lengths=1,2,1
             out[key] = tuple(parse_number(v, name=f"{key} entry") for v in value.split(","))
-        elif key in INTEGER_PARAMETERS and value.strip().isdigit():  # n=6 links, not 6.0
+        elif key in INTEGER_PARAMETERS and value.strip().isascii() and value.strip().isdigit():  # n=6 links, not 6.0 (isdigit alone takes '²')
             out[key] = int(value)
         else:
             out[key] = parse_number(value, name=key)
@@ -171,7 +171,8 @@ def _cmd_brackets(args: argparse.Namespace) -> int:
     sw = _model_from_args(args)
     s = _shape_from_args(sw, args.at)
     shape = sw.reference_shape if s is None else s
-    table = lie.brackets(sw, shape, depth=args.depth)  # a bad --depth fails before anything is printed
+    check_integer("--depth", args.depth, 1, lie.MAX_DEPTH)  # named as on the command line
+    table = lie.brackets(sw, shape, depth=args.depth)
     print(f"brackets of {sw.name} at ({', '.join(f'{n}={v:.6g}' for n, v in zip(sw.shape_names, shape))}),"
           f" C_par={sw.c_par:g}, C_perp={sw.c_perp:g}; group part (vx, vy, omega), body frame, g = e")
     for word, value in table.items():

@@ -914,7 +914,7 @@ def check_gait_dict(data: Any, swimmer: Swimmer | None = None) -> dict[str, Any]
         status, or a swimmer other than the stored one.
     """
     from ._collocation import SCHEMES
-    from .limits import MAX_CYCLES, MAX_DEGREE, MAX_INTERVALS, MAX_REFINE, check_duration
+    from .limits import MAX_CYCLES, MAX_DEGREE, MAX_INTERVALS, MAX_REFINE, check_duration, check_target_reach
     from .problem import OBJECTIVES, Regularization
 
     if not isinstance(data, Mapping):
@@ -953,6 +953,10 @@ def check_gait_dict(data: Any, swimmer: Swimmer | None = None) -> dict[str, Any]
         )
     target = _array(data, "target", (3,), "x, y, theta")
     cycles = _int(data, "cycles", 1, MAX_CYCLES)
+    try:
+        check_target_reach(target, swimmer.length_scale, cycles)  # as a problem file's: far beyond, verification overflows
+    except InputError as exc:
+        raise InputError(f"gait key 'target': {exc}") from None
     intervals = _int(data, "intervals", 1, MAX_INTERVALS * 3**MAX_REFINE)  # refined meshes grow (at most 3x each)
     degree = _int(data, "degree", 1, MAX_DEGREE)
     duration = check_duration("gait key 'duration'", _real(data, "duration", positive=True))  # the planner's and simulate_gait's range

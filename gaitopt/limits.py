@@ -156,12 +156,12 @@ def file_path(path: Any, kind: str) -> Path:
     Raises
     ------
     InputError
-        ``path`` is neither a ``str`` nor ``os.PathLike``, or is empty.
+        ``path`` is neither a ``str`` nor ``os.PathLike``, is empty, or holds a NUL character.
     """
     if isinstance(path, os.PathLike):
         path = os.fspath(path)
-    if not isinstance(path, str) or not path:
-        raise InputError(f"the {kind} file must be a path (a non-empty str or os.PathLike), got {path!r}")
+    if not isinstance(path, str) or not path or "\0" in path:
+        raise InputError(f"the {kind} file must be a path (a non-empty str or os.PathLike, without NUL), got {path!r}")
     return Path(path)
 
 

@@ -51,7 +51,7 @@ import numpy as np
 from .body import check_integer
 from .errors import GaitoptError, InputError, ResultsFileError
 from .limits import MAX_AXIS_VALUES, MAX_CYCLES, MAX_TASKS, check_model_scales, check_target_reach
-from .problem import TARGET_FREE_OBJECTIVES
+from .problem import TARGET_FREE_OBJECTIVES, cycle_displacement
 from .problem_file import TOP, Key, file_error, file_variables, number_in_file
 
 DEFAULT_CHUNK = 8
@@ -218,6 +218,8 @@ def load_sweep(path: str | Path) -> SweepSpec:
     problem_doc = {k: v for k, v in data.items() if k not in ("axes",)}
     problem_doc["discretisation"] = disc
     problem_doc["target"] = {"x": axes["x"][0], "y": axes["y"][0], "theta": axes["theta"][0]}
+    if "cycles" in axes:  # the fewest cycles of the axis: the strictest target limit (each group's checks below)
+        problem_doc["gait"] = {**(data.get("gait") or {}), "cycles": int(min(axes["cycles"]))}
     if "drag_ratio" in axes and {"drag_ratio", "c_perp"} & set(data.get("parameters") or {}):
         raise file_error(p, "drag_ratio is an axis: it sets c_perp = drag_ratio * c_par, so [parameters] may give c_par but not c_perp or drag_ratio")
     pb = parse_problem(problem_doc, p)
@@ -251,6 +253,12 @@ def load_sweep(path: str | Path) -> SweepSpec:
             where = f" (axes {dict(group)})" if group else ""
             raise file_error(p, f"{exc}{where}") from None
         controllable.add(key)
+    for cycles in sorted({int(dict(g).get("cycles", spec.planner_options.get("cycles", 1))) for g in _groups(spec)}):
+        for point in itertools.product(*(spec.axes[name] for name in TARGET_AXES)):
+            try:  # a turn by a non-zero multiple of 2 pi while translating: no cycle reaches it
+                cycle_displacement(np.asarray(point, float), cycles)
+            except InputError as exc:
+                raise file_error(p, f"the grid point (x, y, theta) = {point} with {cycles} cycle(s): {exc}") from None
     return spec
 
 

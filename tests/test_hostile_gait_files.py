@@ -162,7 +162,7 @@ def test_unreadable_paths(tmp_path, capsys):
         assert message in run_cli(["verify", path], capsys, 2)
 
 
-@pytest.mark.parametrize("path", [2, None, 1.5, "", b"g.json"])
+@pytest.mark.parametrize("path", [2, None, 1.5, "", b"g.json", "a\0b.json"])
 def test_a_gait_path_that_is_not_a_path_is_refused_without_side_effects(saved, path):
     # an integer was taken by open() for a file descriptor and closed: Gait.load(2) closed stderr
     gait = Gait.from_dict(saved)
@@ -314,6 +314,12 @@ def test_keys_that_no_problem_combines_are_refused(saved, tmp_path, edits, messa
 def test_a_record_that_is_not_an_object_says_what_is_accepted(saved, key, value):
     with pytest.raises(errors.InputError, match=f"gait key '{key}' must be an object \\(as Gait.save writes it\\) or null"):
         Gait.from_dict(changed(saved, key, value))
+
+
+def test_a_target_beyond_any_gait_is_refused_as_in_a_problem_file(saved):
+    # verify overflowed on it (pose error inf, numpy's warnings)
+    with pytest.raises(errors.InputError, match="gait key 'target': target \\(x, y\\) = \\(1e\\+308, 0\\)"):
+        Gait.from_dict(changed(saved, "target", [1e308, 0.0, 0.0]))
 
 
 def test_a_target_of_the_wrong_size_says_what_it_holds(saved):

@@ -124,3 +124,10 @@ def test_a_description_with_control_characters_is_refused(tmp_path, capsys):
 
 def test_check_names_its_depth_as_on_the_command_line(capsys):
     assert "--depth must be an integer in 2..6, got 0" in run_cli(["check", "stretching", "--depth", "0"], capsys, 2)
+    assert "--depth must be an integer in 1..6, got 7" in run_cli(["brackets", "stretching", "--depth", "7"], capsys, 2)
+
+
+@pytest.mark.parametrize("value", ["\u00b2", "\u2460"])
+def test_a_unicode_digit_for_an_integer_parameter_is_an_input_error(capsys, value):
+    # str.isdigit() takes a superscript two, int() does not: it was a ValueError traceback
+    assert "is not a number or arithmetic expression" in run_cli(["check", "nlink", "--param", f"n={value}"], capsys, 2)

@@ -147,12 +147,23 @@ def test_bad_sweep_files_are_rejected_before_any_task(tmp_path, change, match):
      r"cycles must be 1, got 2 \(axes \{'cycles': 2.0\}\)"),
     ('model = "scallop"\n[axes]\nx = [0.01]\n', "scallop is not gait controllable"),
     ('model = "stretching"\n[axes]\nx = [0.01]\n[gait]\nduration = [0.5, 2.0]\n[discretisation]\ncompile = true\n', "compile=True needs a fixed duration"),
+    ('model = "stretching"\n[axes]\nx = [0.01]\ntheta = [0.0, 6.283185307179586]\n', r"the grid point \(x, y, theta\) = \(0.01, 0.0, 6.28\d*\) with 1 cycle"),
 ])
 def test_a_combination_the_planner_refuses_is_refused_when_the_sweep_is_loaded(tmp_path, text, match):
     # each was an error record in every task of its group, and the sweep exited 0
     path = tmp_path / "bad.toml"
     path.write_text(text)
     with pytest.raises(errors.ProblemFileError, match=match):
+        load_sweep(path)
+
+
+def test_a_cycles_axis_sets_the_target_limit_of_its_groups(tmp_path):
+    # 150 rad is more than 100 per cycle over 1 cycle, not over 2: the file's other checks ran with 1
+    path = tmp_path / "s.toml"
+    path.write_text('model = "purcell"\n[axes]\ntheta = [150.0]\ncycles = [2]\n')
+    assert load_sweep(path).axes["cycles"] == (2.0,)
+    path.write_text('model = "purcell"\n[axes]\ntheta = [150.0]\ncycles = [1, 2]\n')
+    with pytest.raises(errors.ProblemFileError, match="turns more than 100 rad per cycle over 1 cycle"):
         load_sweep(path)
 
 
