@@ -122,7 +122,7 @@ def test_a_sweep_refuses_a_target_free_objective_by_name(tmp_path, capsys, objec
 def test_cli_messages_checked_before_printing(capsys):
     assert main(["brackets", "purcell", "--depth", "0"]) == 2
     captured = capsys.readouterr()
-    assert captured.out == "" and "depth must be an integer >= 1, got 0" in captured.err
+    assert captured.out == "" and "--depth must be an integer in 1..6, got 0" in captured.err
     assert main(["shape-space", "scallop", "--plot", "s.png"]) == 2
     assert "has one shape variable (sigma), so it has no shape-space figure" in capsys.readouterr().err
 
