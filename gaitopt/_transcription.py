@@ -168,7 +168,11 @@ class Transcription:
         elif pb.pinned_components:
             eqs.append(g_final[list(pb.pinned_components)])
         n_eq = sum(e.numel() for e in eqs)
+        # how each block of rows maps onto a refined mesh (Transcription.refined_multipliers):
+        # per interval (with the power of the width its multipliers scale by), per boundary, or global
+        kinds: list[tuple[str, int]] = [("interval", 1), ("boundary", 0), ("boundary", 0)] + [("global", 0)] * (len(eqs) - 3)
         ineqs = [ca.vec(bern)]
+        kinds.append(("interval", 1))
         lbg = [np.zeros(n_eq), np.tile(pb.lower, (d - 1) * N)]
         ubg = [np.zeros(n_eq), np.tile(pb.upper, (d - 1) * N)]
         if pb.end is EndCondition.FREE and self.basis.tau[-1] < 1:
@@ -176,6 +180,7 @@ class Transcription:
             # start node elsewhere, s0 or the end shape otherwise, but here bounded by nothing
             # (not a node of the Legendre scheme; Radau's last node is bounded as a variable)
             ineqs.append(s_end[:, -1])
+            kinds.append(("global", 0))
             lbg.append(np.asarray(pb.lower, float))
             ubg.append(np.asarray(pb.upper, float))
         bounded = np.flatnonzero(np.isfinite(pb.max_rate))
@@ -184,26 +189,95 @@ class Transcription:
             if pb.free_duration:  # |ds/dtau| <= max_rate T: two rows, each linear in (s, T)
                 cap = ca.repmat(ca.DM(pb.max_rate[bounded]), 1, d * N) * T
                 ineqs += [ca.vec(rate_b - cap), ca.vec(rate_b + cap)]
+                kinds += [("interval", 2), ("interval", 2)]
                 m = rate_b.numel()
                 lbg += [np.full(m, -np.inf), np.zeros(m)]
                 ubg += [np.zeros(m), np.full(m, np.inf)]
             else:  # T is fixed: one two-sided row each (half the slacks in IPOPT's KKT system)
                 cap = np.tile(pb.max_rate[bounded] * pb.nominal_duration, d * N)
                 ineqs += [ca.vec(rate_b)]
+                kinds.append(("interval", 2))
                 lbg += [-cap]
                 ubg += [cap]
         if self._with_displacement_row:  # linear in the final pose nodes, so among the constant-Jacobian rows
             self.displacement_row = n_eq + sum(int(i.numel()) for i in ineqs)
             ineqs.append(self.displacement(g_final))
+            kinds.append(("global", 0))
             lbg.append(np.array([-np.inf]))
             ubg.append(np.array([np.inf]))
         costs = (ca.sum2(energy), ca.sum2(effort), ca.sum2(null_effort))
         rows, lo_rows, hi_rows = self._energy_rows(costs, T, w)
         if rows is not None:
             ineqs.append(rows)
+            kinds.append(("global", 0))
             lbg.append(lo_rows)
             ubg.append(hi_rows)
+        self._row_kinds = [(kind, power, int(block.numel())) for (kind, power), block in zip(kinds, eqs + ineqs)]
         return eqs, ineqs, lbg, ubg, costs, T, g_final
+
+    def refined_multipliers(self, coarse: "Transcription", lam_x: np.ndarray, lam_g: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        """The multipliers of a solution on ``coarse`` carried over to this mesh, a refinement of it.
+
+        Every interval of this mesh lies in one interval of ``coarse``, its parent. Its rows
+        take the parent's multipliers, scaled by the ratio of the widths to the power of the
+        block's scaling (the row blocks recorded when the NLP is built: the collocation residuals and force balances
+        are integrated over the interval, as are the shape bounds, so their multipliers scale
+        with ``h``; the rate bounds, ``ds/dtau = (S C) / h``, with ``h^2``). A boundary between
+        intervals takes the costate of continuity interpolated linearly between the boundaries of
+        its parent (exact where the boundary is an old one); the global rows (start,
+        periodicity, end shape, target or pinned motion, energy) and variables are copied.
+
+        Parameters
+        ----------
+        coarse
+            The transcription of the same problem, with the same polynomials, on the coarser mesh.
+        lam_x, lam_g
+            The multipliers of the bounds and of the constraints of a solution on ``coarse``.
+
+        Returns
+        -------
+        tuple or None
+            ``(lam_x, lam_g)`` on this mesh; ``None`` when this mesh is not a refinement of
+            ``coarse`` or its NLP has other rows.
+        """
+        L0, L = coarse.layout, self.layout
+        if coarse.problem is not self.problem or L0.degree != L.degree or coarse.basis.scheme != self.basis.scheme:
+            return None
+        if [k[:2] for k in coarse._row_kinds] != [k[:2] for k in self._row_kinds]:
+            return None
+        old, new = coarse.mesh, self.mesh
+        N0, N = L0.intervals, L.intervals
+        tol = 1e-12  # the mesh points are sums of widths: an old point and a new one may differ by rounding
+        parent = np.clip(np.searchsorted(old, (new[:-1] + new[1:]) / 2, side="right") - 1, 0, N0 - 1)
+        if np.any(new[:-1] < old[parent] - tol) or np.any(new[1:] > old[parent + 1] + tol):
+            return None  # an interval that straddles an old boundary
+        ratio = self.widths / coarse.widths[parent]
+        # the new boundaries (times new[1:-1]) in the old intervals: interval k and the fraction of it
+        k = np.clip(np.searchsorted(old, new[1:-1] + tol, side="right") - 1, 0, N0 - 1)
+        frac = np.clip((new[1:-1] - old[k]) / coarse.widths[k], 0.0, 1.0)
+        lam_g = np.asarray(lam_g, float).ravel()
+        out, start = [], 0
+        for (kind, power, size0), (_, _, size) in zip(coarse._row_kinds, self._row_kinds):
+            block, start = lam_g[start : start + size0], start + size0
+            if kind == "global":
+                out.append(block)
+            elif kind == "interval":
+                out.append((block.reshape(N0, -1)[parent] * (ratio**power)[:, None]).ravel())
+            elif N0 == 1 or N == 1:  # a boundary block with no old boundary to start from
+                out.append(np.zeros(size))
+            else:
+                b = block.reshape(N0 - 1, -1)
+                ends = np.vstack([b[:1], b, b[-1:]])  # at the old mesh points 0..N0, the first and last from their neighbours
+                out.append((ends[k] * (1 - frac)[:, None] + ends[k + 1] * frac[:, None]).ravel())
+        lam_x = np.asarray(lam_x, float).ravel()
+        carried_x = np.zeros(L.n_x)
+        carried_x[L.shape_slice] = (lam_x[L0.shape_slice].reshape(N0, -1)[parent] * ratio[:, None]).ravel()
+        for a, b in ((L0.duration_index, L.duration_index), (L0.energy_index, L.energy_index)):
+            if a is not None and b is not None:
+                carried_x[b] = lam_x[a]
+        if L0.start_slice is not None and L.start_slice is not None:
+            carried_x[L.start_slice] = lam_x[L0.start_slice]
+        return carried_x, np.concatenate(out)
 
     def _energy_rows(self, costs: tuple[ca.MX, ...], T: ca.MX, w: ca.MX) -> tuple[ca.MX | None, np.ndarray, np.ndarray]:
         """The nonlinear energy rows and their bounds: ``E + reg - e = 0`` (efficiency), ``E <= max_energy``."""

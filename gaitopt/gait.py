@@ -182,10 +182,11 @@ class StartReport:
     Attributes
     ----------
     label
-        Where it started: ``"warm start"``, ``"given gait"``, ``"refined mesh"`` or ``"refined mesh,
-        default barrier"`` (a re-solve from the gait that failed verification on a coarser
-        mesh, with a small barrier (from mu = 1e-7) or IPOPT's default one; ``", grown gait"`` appended for the
-        re-solves of ``search="growth"``'s grown gait), a loop's label, or an open free stroke's
+        Where it started: ``"warm start"``, ``"given gait"``, ``"refined mesh"``, ``"refined mesh,
+        default barrier"`` or ``"refined mesh, multipliers carried over"`` (a re-solve from the gait
+        that failed verification on a coarser mesh, with a small barrier (from mu = 1e-7), IPOPT's
+        default one, or, for the efficiency first, from the coarser mesh's multipliers too;
+        ``", grown gait"`` appended for the re-solves of ``search="growth"``'s grown gait), a loop's label, or an open free stroke's
         straight start (``"straight stroke ..."``).
     intervals
         Number of mesh intervals it was solved on.

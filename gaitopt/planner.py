@@ -99,6 +99,29 @@ _REFINE: dict[str, Any] = {"mu_strategy": "monotone", "mu_init": 1e-7}
 _REFINE_EFFICIENCY: dict[str, Any] = {"mu_strategy": "adaptive", "mu_init": 1e-7, "mu_max": 1e-6, "bound_push": 1e-7, "bound_frac": 1e-7}
 
 
+# The efficiency's re-solve on a refined mesh, started from the failed gait's primal and dual
+# values: every interval of the refined mesh lies in one of the old mesh, so the old
+# multipliers carry over (Transcription.refined_multipliers) and the barrier need not find
+# them again. The capped barrier of _REFINE_EFFICIENCY, with warm-start pushes to match; the
+# cold re-solve is the fallback. Measured (session 26, 10 efficiency plans: each model's fixed
+# or free start, with and without search="growth"): 727 iterations of re-solves on refined
+# meshes against 1044, 8.8 s against 16.8 s; stretching's fixed start 61 against 226
+# (0.11811 against 0.11815: a nearby optimum of the same mesh), its free-start growth 229
+# against 253, telescopic's fixed start 49 against 70 (0.07534 against 0.07544), its
+# fixed-start growth 241 against 266 (0.1277 against 0.1275); the other five the same optima.
+# A monotone barrier from mu = 1e-9 took 1485 (stretching's free-start growth hit the
+# iteration limit on 88 intervals).
+_REFINE_CARRIED: dict[str, Any] = {
+    **_REFINE_EFFICIENCY,
+    "warm_start_init_point": "yes",
+    "warm_start_bound_push": 1e-7,
+    "warm_start_bound_frac": 1e-7,
+    "warm_start_slack_bound_push": 1e-7,
+    "warm_start_slack_bound_frac": 1e-7,
+    "warm_start_mult_bound_push": 1e-7,
+}
+
+
 def _refine_options(problem: PlanningProblem) -> dict[str, Any]:
     """IPOPT's options of a re-solve on a refined mesh (see _REFINE)."""
     return _REFINE_EFFICIENCY if problem.objective == "efficiency" else _REFINE
@@ -347,6 +370,7 @@ class _Stage:
         self.solver = self._make_solver({})
         self.warm_solvers: dict[int, ca.Function] = {}  # by the decade of the objective's scaling
         self._refine_solver: ca.Function | None = None
+        self._carried_solver: ca.Function | None = None
         self._stop = threading.Event()  # set: the runs of run_all stop at their next iteration
         self._thread_solvers = self._new_thread_solvers()
         self._retired: list[tuple[ca.Function, StopWhen]] = []  # solvers a run may still be using after a double Ctrl-C
@@ -397,6 +421,13 @@ class _Stage:
         if self._refine_solver is None:
             self._refine_solver = self._make_solver(_refine_options(self.problem))
         return self._refine_solver
+
+    @property
+    def carried_solver(self) -> ca.Function:
+        """The solver of the efficiency's re-solve on this (refined) mesh from a coarser mesh's primal and dual values (see _REFINE_CARRIED)."""
+        if self._carried_solver is None:
+            self._carried_solver = self._make_solver(_REFINE_CARRIED)
+        return self._carried_solver
 
     def run(
         self, solver: ca.Function, label: str, x0: np.ndarray, p: np.ndarray, lam_x: Any = 0, lam_g: Any = 0, in_thread: bool = False,
@@ -850,6 +881,7 @@ class Planner:
         # a verified minimum of the first mesh kept aside while a cheaper one, which failed
         # verification there, is refined (_UNVERIFIED_CHEAPER); with its stage
         verified: tuple[_Candidate, _Stage] | None = None
+        carried: tuple[np.ndarray, np.ndarray] | None = None  # a refinement's multipliers, carried over from the coarser mesh
         while True:
             # a failed re-solve on a refined mesh leaves the rest to the search with repeated strokes, when it will run
             second_search_follows = refinements > 0 and not strokes and screened is not None and self.problem.needs_target and _has_loops(self.problem)
@@ -862,7 +894,7 @@ class Planner:
             else:
                 attempts, screen = self._attempts(
                     stage, g_c, g_star, count, initial_guess, refining=refinements > 0, refined_from=refined_from, strokes=strokes,
-                    fall_back=not (second_search_follows or maximised_refinement), other_barrier=fallback is None,
+                    fall_back=not (second_search_follows or maximised_refinement), other_barrier=fallback is None, carried=carried,
                 )
                 screened = screen if screen is not None else screened
                 if refinements > 0 and fallback is not None:  # re-solves of the grown gait: labelled so
@@ -905,7 +937,10 @@ class Planner:
             if not chosen.attempt.grown:  # a grown gait may yet fail (and give way to the search's best)
                 stage.remember(chosen.attempt, g_c)  # the best warm start on this mesh
             initial_guess, count, refined_from = failed, 1, chosen.attempt.objective
-            stage = self._refine(stage, defects)
+            coarse, stage = stage, self._refine(stage, defects)
+            carried = None
+            if self.problem.objective == "efficiency":  # see _REFINE_CARRIED
+                carried = stage.transcription.refined_multipliers(coarse.transcription, chosen.attempt.lam_x, chosen.attempt.lam_g)
             refinements += 1
             build_time += stage.build_time
         if verified is not None and (chosen.status is not Status.OPTIMAL or verified[0].attempt.objective <= chosen.attempt.objective):
@@ -929,6 +964,7 @@ class Planner:
     def _attempts(
         self, stage: _Stage, g_c: np.ndarray, g_star: np.ndarray, count: int, initial_guess: Gait | None, refining: bool = False,
         refined_from: float | None = None, strokes: bool = False, fall_back: bool = True, other_barrier: bool = True,
+        carried: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> tuple[list[_Attempt], tuple[Any, ...] | None]:
         """IPOPT runs on ``stage``: a given gait (``refining``: the failed gait of a coarser mesh) or
         a warm start, then the global search (or bracket loops); with what the coarse screen found, when it ran.
@@ -942,6 +978,8 @@ class Planner:
         search's best replaces: measured, Purcell's fixed start, 2 x 300 iterations on N = 210, 36 s).
         ``refined_from``: the objective of the refined gait; a re-solve of a minimised objective
         that converges more than :data:`_LEFT_BASIN_RTOL` above it is tried with the other barrier too.
+        ``carried``: the refined gait's multipliers on this mesh (``lam_x``, ``lam_g``), the
+        efficiency's first re-solve (:data:`_REFINE_CARRIED`), before the barriers.
         """
         pb, tr = self.problem, stage.transcription
         p = tr.parameters(g_c)
@@ -957,8 +995,11 @@ class Planner:
                     barriers.reverse()
                 if not stage.refine_differs or not other_barrier:  # the user's options make the two the same, or a grown gait (see above)
                     barriers = barriers[:1]
-                for solver, label in barriers:
-                    attempts.append(stage.run(solver, label, x0, p))
+                starts: list[tuple[ca.Function, str, Any, Any]] = [(solver, label, 0, 0) for solver, label in barriers]
+                if carried is not None:  # the coarse mesh's multipliers first, then the cold barriers (see _REFINE_CARRIED)
+                    starts.insert(0, (stage.carried_solver, "refined mesh, multipliers carried over", *carried))
+                for solver, label, lam_x, lam_g in starts:
+                    attempts.append(stage.run(solver, label, x0, p, lam_x, lam_g))
                     a = attempts[-1]
                     left_basin = pb.needs_target and refined_from is not None and a.objective > (1 + _LEFT_BASIN_RTOL) * refined_from
                     if a.converged and not left_basin:  # else the cheaper of the two converged is selected (_select)

@@ -269,7 +269,7 @@ def test_a_grown_gait_verified_on_no_mesh_leaves_the_answer_to_the_searchs_best(
     assert answer.objective == pytest.approx(screened.solver.runs[screened.solver.chosen].objective, rel=1e-9)
     extra = grown.solver.runs[len(screened.solver.runs):]  # the grown gait's runs: on the base mesh, then one re-solve
     assert len(extra) == 2 and extra[0].label.startswith("grown") and extra[0].intervals == 40
-    assert extra[1].label == "refined mesh, grown gait" and extra[1].intervals > 40 and extra[1].converged
+    assert extra[1].label == "refined mesh, multipliers carried over, grown gait" and extra[1].intervals > 40 and extra[1].converged
     assert -extra[0].objective > grown.efficiency(FORWARD)  # the grown gait was the best, until it failed
     ev = grown.optimality
     assert ev.unverified and not screened.optimality.unverified

@@ -133,3 +133,51 @@ def test_one_problems_meshes_share_its_interval_kernels_with_the_same_derivative
     with pytest.raises(InputError, match="degree 3"):
         Transcription(pb, 5, 4, "legendre", kernels=kernels)
     assert IntervalKernels(pb, 3, "legendre").matches(pb, 3, "legendre")
+
+
+def _stationarity(tr, x, p, lam_x, lam_g):
+    """``max |grad f + J^T lam_g + lam_x|`` of ``tr``'s NLP at ``x``, by CasADi's AD."""
+    w, pp = tr.nlp["x"], tr.nlp["p"]
+    grad, jac = ca.Function("kkt", [w, pp], [ca.gradient(tr.nlp["f"], w), ca.jacobian(tr.nlp["g"], w)])(x, p)
+    return float(np.abs(np.asarray(grad).ravel() + np.asarray(ca.densify(jac)).T @ lam_g + lam_x).max())
+
+
+@pytest.mark.parametrize("name", ["purcell", "stretching", "growing"])  # growing: rate bounds and the null effort
+def test_multipliers_carried_to_a_refined_mesh_nearly_satisfy_its_stationarity(name):
+    """A KKT point of the efficiency's NLP on 12 intervals, resampled on a refined mesh with its
+    multipliers carried over (``refined_multipliers``): on the same mesh they are its own
+    (stationary to rounding); with one interval halved, or every one, the Lagrangian's
+    gradient is far smaller than the objective's alone (the multipliers of no start)."""
+    from gaitopt import Planner
+
+    planner = Planner(models.create(name), objective="efficiency", direction=(1.0, 0.0, 0.0), transverse="zero", intervals=12, refine=0, compile=False)
+    gait = planner.solve(throw=False)
+    stage = planner._base
+    coarse, p = stage.transcription, stage.transcription.parameters(np.zeros(3))
+    a = stage.run(stage.solver, "from its gait", stage.guess_from_gait(gait), p)
+    assert a.converged
+    old = coarse.mesh
+    for fine, ratio in ((old, 1e-10), (np.sort(np.append(old, (old[3] + old[4]) / 2)), 0.1), (np.sort(np.concatenate([old, (old[:-1] + old[1:]) / 2])), 0.5)):
+        tr = Transcription(planner.problem, fine.size - 1, 3, "legendre", mesh=fine)
+        lam_x, lam_g = tr.refined_multipliers(coarse, a.lam_x, a.lam_g)
+        sketch = stage.sketch(a)
+        tau = tr.node_times()
+        shapes, _, _ = sketch.sample(tau.ravel() * sketch.duration)
+        x = tr.pack(shapes.reshape(*tau.shape, -1), None, sketch.duration, sketch.start_shape)
+        x[tr.layout.energy_index] = a.x[coarse.layout.energy_index]
+        carried, none = _stationarity(tr, x, p, lam_x, lam_g), _stationarity(tr, x, p, 0 * lam_x, 0 * lam_g)
+        assert carried <= ratio * none, (fine.size - 1, carried, none)
+
+
+def test_multipliers_carry_over_only_to_a_refinement_of_the_same_problem():
+    """An interval that straddles an old mesh point, or another problem, carries nothing over."""
+    pb = make_problem(models.create("purcell"), objective="efficiency", direction=(1.0, 0.0, 0.0))
+    coarse = Transcription(pb, 4, 3, "legendre")
+    lam_x, lam_g = np.ones(coarse.layout.n_x), np.ones(coarse.lbg.size)
+    straddling = Transcription(pb, 4, 3, "legendre", mesh=np.array([0.0, 0.2, 0.6, 0.8, 1.0]))
+    assert straddling.refined_multipliers(coarse, lam_x, lam_g) is None
+    other = Transcription(make_problem(models.create("purcell"), objective="efficiency", direction=(1.0, 0.0, 0.0)), 8, 3, "legendre")
+    assert other.refined_multipliers(coarse, lam_x, lam_g) is None
+    halved = Transcription(pb, 8, 3, "legendre")
+    carried_x, carried_g = halved.refined_multipliers(coarse, lam_x, lam_g)
+    assert carried_x.shape == (halved.layout.n_x,) and carried_g.shape == (halved.lbg.size,)
