@@ -97,6 +97,17 @@ _WARM: dict[str, Any] = {
 # to the new mesh, so this is not _WARM.
 _REFINE: dict[str, Any] = {"mu_strategy": "monotone", "mu_init": 1e-7}
 _REFINE_EFFICIENCY: dict[str, Any] = {"mu_strategy": "adaptive", "mu_init": 1e-7, "mu_max": 1e-6, "bound_push": 1e-7, "bound_frac": 1e-7}
+# The displacement's re-solves on a refined mesh creep towards their optimum with short steps
+# (a gait of several strokes per cycle within an energy budget, resampled from a mesh that did
+# not resolve it: IPOPT's first primal infeasibility was 12 on stretching's 198 intervals), so
+# their iteration limit, and that of the half mesh's optima re-solved on the full mesh
+# (_search.every_loop), is 1000 instead of 300 (the user's max_iter still rules). Measured
+# (session 26, benchmarks/efficiency_strokes.py's budgets): stretching within 3 and 6 x 23.92
+# and sliding within 6 x 1.516 stopped at 300 on 198, 307 and 160 intervals, both barriers,
+# in 27, 50 and 25 s; with 1000 they verified on 253, 349 and 160 in 30, 54 and 29 s (368,
+# 719 and 569 iterations on the mesh that had failed). Within 3 x 23.56 the same plan had
+# verified after 298.
+_REFINE_DISPLACEMENT: dict[str, Any] = {**_REFINE, "max_iter": 1000}
 
 
 # The efficiency's re-solve on a refined mesh, started from the failed gait's primal and dual
@@ -124,6 +135,8 @@ _REFINE_CARRIED: dict[str, Any] = {
 
 def _refine_options(problem: PlanningProblem) -> dict[str, Any]:
     """IPOPT's options of a re-solve on a refined mesh (see _REFINE)."""
+    if problem.objective == "displacement":
+        return _REFINE_DISPLACEMENT
     return _REFINE_EFFICIENCY if problem.objective == "efficiency" else _REFINE
 
 
@@ -975,7 +988,8 @@ class Planner:
         followed by loops on this mesh (not when the search with repeated strokes follows, nor
         for a maximised objective's refinement). ``other_barrier``: whether a refinement's re-solve
         that fails is tried again with the other barrier (not for a growth step's gait, which the
-        search's best replaces: measured, Purcell's fixed start, 2 x 300 iterations on N = 210, 36 s).
+        search's best replaces: measured, Purcell's fixed start, 2 x 300 iterations on N = 210, 36 s;
+        its one re-solve is from the carried multipliers where there are any).
         ``refined_from``: the objective of the refined gait; a re-solve of a minimised objective
         that converges more than :data:`_LEFT_BASIN_RTOL` above it is tried with the other barrier too.
         ``carried``: the refined gait's multipliers on this mesh (``lam_x``, ``lam_g``), the
@@ -997,7 +1011,8 @@ class Planner:
                     barriers = barriers[:1]
                 starts: list[tuple[ca.Function, str, Any, Any]] = [(solver, label, 0, 0) for solver, label in barriers]
                 if carried is not None:  # the coarse mesh's multipliers first, then the cold barriers (see _REFINE_CARRIED)
-                    starts.insert(0, (stage.carried_solver, "refined mesh, multipliers carried over", *carried))
+                    carried_start = (stage.carried_solver, "refined mesh, multipliers carried over", *carried)
+                    starts = [carried_start] + starts if other_barrier else [carried_start]  # a grown gait: one re-solve
                 for solver, label, lam_x, lam_g in starts:
                     attempts.append(stage.run(solver, label, x0, p, lam_x, lam_g))
                     a = attempts[-1]

@@ -344,6 +344,23 @@ def test_every_loop_runs_on_the_full_mesh_when_no_half_mesh_optimum_converges_th
     assert gait.status is Status.OPTIMAL and not gait.solver.runs[gait.solver.chosen].label.endswith("(half mesh)")
 
 
+@pytest.mark.slow  # two plans of sliding's most efficient gait, 2-6 s each
+def test_a_refinement_from_carried_multipliers_agrees_with_a_cold_re_solve(monkeypatch):
+    """Sliding's most efficient forward gait fails verification on 40 intervals: its re-solve on
+    the refined mesh starts from the coarse mesh's multipliers, converges there and verifies, at
+    the efficiency of the cold re-solve (the carried multipliers withheld) to 0.2%."""
+    from gaitopt._transcription import Transcription
+
+    kw = dict(objective="efficiency", direction=FORWARD, transverse="zero", start="reference")
+    carried = plan(models.sliding(), None, **kw)
+    chosen = carried.solver.runs[carried.solver.chosen]
+    assert chosen.label == "refined mesh, multipliers carried over" and chosen.intervals > 40 and carried.verification.passed
+    monkeypatch.setattr(Transcription, "refined_multipliers", lambda self, coarse, lam_x, lam_g: None)
+    cold = plan(models.sliding(), None, **kw)
+    assert cold.solver.runs[cold.solver.chosen].label == "refined mesh" and cold.verification.passed
+    assert carried.efficiency(FORWARD) == pytest.approx(cold.efficiency(FORWARD), rel=2e-3)
+
+
 @pytest.mark.slow
 def test_a_failed_refinement_of_a_maximised_objective_is_not_replaced_by_a_fresh_loop(monkeypatch):
     """The efficiency's best run fails verification (a tolerance no gait meets) and its re-solves on
@@ -518,6 +535,21 @@ def test_energy_budget_is_active_at_the_optimum():
     # a larger budget moves farther
     more = plan(models.purcell(), None, objective="displacement", direction=FORWARD, transverse="zero", max_energy=2 * budget)
     assert more.cycle_displacement[0] > gait.cycle_displacement[0]
+
+
+@pytest.mark.slow  # about 30 s: the budgeted plan refines twice, to 160 intervals
+def test_a_large_energy_budget_moves_at_least_as_far_as_the_most_efficient_gait():
+    """Sliding within 6 E*, E* the energy of its most efficient forward gait (fixed start): that
+    gait is a feasible gait of the budgeted problem, so the farthest one moves at least as far,
+    within the budget, and verifies (its re-solves on refined meshes creep: measured, 569 IPOPT
+    iterations on 160 intervals, past the limit of 300 that had made this plan fail)."""
+    kw = dict(direction=FORWARD, transverse="zero", start="reference")
+    best = plan(models.sliding(), None, objective="efficiency", **kw)
+    budget = 6 * best.energy_per_cycle
+    farthest = plan(models.sliding(), None, objective="displacement", max_energy=budget, refine=4, **kw)
+    assert farthest.status is Status.OPTIMAL and farthest.verification.passed
+    assert farthest.energy_per_cycle <= budget * (1 + 1e-6)
+    assert farthest.cycle_displacement[0] >= best.cycle_displacement[0] * (1 - 1e-6)
 
 
 # ------------------------------------------------------------------ free strokes
