@@ -219,13 +219,13 @@ class Transcription:
         """The multipliers of a solution on ``coarse`` carried over to this mesh, a refinement of it.
 
         Every interval of this mesh lies in one interval of ``coarse``, its parent. Its rows
-        take the parent's multipliers, scaled by the ratio of the widths to the power of the
-        block's scaling (the row blocks recorded when the NLP is built: the collocation residuals and force balances
-        are integrated over the interval, as are the shape bounds, so their multipliers scale
-        with ``h``; the rate bounds, ``ds/dtau = (S C) / h``, with ``h^2``). A boundary between
-        intervals takes the costate of continuity interpolated linearly between the boundaries of
-        its parent (exact where the boundary is an old one); the global rows (start,
-        periodicity, end shape, target or pinned motion, energy) and variables are copied.
+        take the parent's multipliers times the width ratio to the power recorded for each
+        block when the NLP is built: the collocation residuals, force balances and shape bounds
+        are integrated over the interval, so their multipliers scale with ``h``; the rate
+        bounds, ``ds/dtau = (S C) / h``, with ``h^2``. A boundary between intervals takes the
+        costate of continuity interpolated linearly between its parent's ends (exact where the
+        boundary is an old one); the global rows (start, periodicity, end shape, target or
+        pinned motion, energy) and variables are copied.
 
         Parameters
         ----------
