@@ -28,7 +28,7 @@ import numpy as np
 
 from . import lie, se2
 from .body import Swimmer
-from .problem import PlanningProblem
+from .problem import EndCondition, PlanningProblem
 
 _STEPS = 96  # Lie-group midpoint steps of the cheap simulation (a guess needs ~1e-3 accuracy)
 _MAX_RADIUS = 0.45  # in units of the room to the nearest bound; 0.5 touches it
@@ -118,8 +118,6 @@ def open_strokes(pb: PlanningProblem, s0: np.ndarray, g_c: np.ndarray | None) ->
     of ``A``, the larger); scaled to stay inside the bounds (at most 90% of the way to the nearest
     one along the line).
     """
-    from .problem import EndCondition
-
     if pb.periodic or pb.end is EndCondition.START:
         return []
     if pb.end is EndCondition.SHAPE:
@@ -371,6 +369,12 @@ def _without_mirror_images(pb: PlanningProblem, s0: np.ndarray, loops: list[Loop
     unchanged (weights ``w`` with ``D w = w``; ``|(x, y)|`` under every ``D``): the mirror image
     of a loop ends, exactly, in the mirror image of its gait, with the same objective, so it
     would only repeat a start (measured: half of the stretching swimmer's starts).
+
+    Where the objective is ``|(x, y)|`` (no ``direction``) and the shape ends where it
+    starts, the reversal of a loop (and of each mirror image) is dropped too: Stokes flow is
+    kinematically reversible, so a gait run backwards moves by ``g^-1``, whose translation has
+    the same length, at the same energy and within the same (symmetric) rate bounds, and the
+    pinned rotation stays 0 (:func:`reversal_keeps_the_objective`).
     """
     w = None if pb.direction is None else np.asarray(pb.direction, float)
     syms = [
@@ -378,12 +382,33 @@ def _without_mirror_images(pb: PlanningProblem, s0: np.ndarray, loops: list[Loop
         if np.allclose(sym.shape(s0), s0, atol=1e-12) and (w is None or np.allclose(sym.D * w, w))
         and (pb.end_shape is None or np.allclose(sym.shape(pb.end_shape), pb.end_shape, atol=1e-12))  # a free stroke's end
     ]
+    reversible = reversal_keeps_the_objective(pb)
     kept: list[Loop] = []
     for loop in loops:
-        images = [loop.vector()] + [loop.mirrored(sym).vector() for sym in syms]
-        if not any(np.allclose(im, k.vector(), rtol=0, atol=1e-9) for im in images for k in kept):
+        images = [loop] + [loop.mirrored(sym) for sym in syms]
+        if reversible:
+            images += [im.reversed() for im in images]
+        vectors = [im.vector() for im in images]
+        if not any(np.allclose(v, k.vector(), rtol=0, atol=1e-9) for v in vectors for k in kept):
             kept.append(loop)
     return kept
+
+
+def reversal_keeps_the_objective(pb: PlanningProblem) -> bool:
+    """Whether every gait of ``pb`` run backwards is a gait of ``pb`` with the same objective.
+
+    True for the target-free objectives of the distance ``|(x, y)|`` in any direction
+    (``direction=None``) whose shape ends where it starts (periodic gaits, or free strokes
+    with ``end="start"``): the reversed gait ``s(T - t)`` moves by ``g^-1 = (-R(-theta) (x, y), -theta)``,
+    whose translation has the same length, at the same energy, and keeps every constraint
+    (rate bounds are symmetric, a pinned rotation stays 0, an energy budget holds).
+
+    Parameters
+    ----------
+    pb
+        The planning problem.
+    """
+    return not pb.needs_target and pb.direction is None and pb.end is EndCondition.START
 
 
 # ---------------------------------------------------------------------- symmetries

@@ -456,6 +456,32 @@ def test_mirror_images_of_loops_are_dropped_only_where_the_objective_is_symmetri
     assert len(guesses.objective_loops(skewed_end, s0, 1000)) > len(guesses.objective_loops(symmetric_end, s0, 1000))
 
 
+@pytest.mark.parametrize("name", ["stretching", "purcell", "nlink"])
+def test_reversed_loops_are_dropped_only_where_the_distance_in_any_direction_is_maximised(name):
+    """A loop run backwards moves by g^-1: for |(x, y)| with the shape back at its start, the same distance (a repeated start)."""
+    from gaitopt import _guesses as guesses
+
+    sw = models.create(name)
+    anywhere = make_problem(sw, objective="efficiency", transverse="zero")
+    s0 = anywhere.nominal_start
+    assert guesses.reversal_keeps_the_objective(anywhere)
+    kept = guesses.objective_loops(anywhere, s0, 1000)
+    assert kept
+    for i, loop in enumerate(kept):
+        g, g_back = guesses.displacement(anywhere, s0, loop), guesses.displacement(anywhere, s0, loop.reversed())
+        np.testing.assert_allclose(np.hypot(g_back[0], g_back[1]), np.hypot(g[0], g[1]), rtol=1e-9)
+        reversal = loop.reversed().vector()
+        assert not any(np.allclose(reversal, k.vector(), rtol=0, atol=1e-9) for k in kept[:i] + kept[i + 1:]), loop.label
+        assert len(guesses._without_mirror_images(anywhere, s0, kept + [loop.reversed()])) == len(kept)
+    # a forward swim, a free stroke's free end: the reversal is another start
+    forward = make_problem(sw, objective="efficiency", direction=FORWARD, transverse="zero")
+    open_end = make_problem(sw, objective="displacement", max_rate=2.0, periodic=False, end="free")
+    assert not guesses.reversal_keeps_the_objective(forward) and not guesses.reversal_keeps_the_objective(open_end)
+    loop = kept[0]
+    assert len(guesses._without_mirror_images(forward, s0, [loop, loop.reversed()])) == 2
+    assert len(guesses._without_mirror_images(open_end, s0, [loop, loop.reversed()])) == 2
+
+
 def test_evidence_of_a_maximised_objective_and_its_old_files(tmp_path):
     gait = plan(models.stretching(), None, objective="displacement", direction=FORWARD, max_rate=2.0, intervals=12, starts=2)
     evidence = gait.optimality
