@@ -258,7 +258,14 @@ class Swimmer:
         R, _ = self.resistance_function(self.reference_shape)
         R = np.asarray(R)  # issue 16: an overflowing model is a ModelError, not a LinAlgError
         finite = np.all(np.isfinite(R)) and np.all(np.isfinite(self.metric(self.reference_shape, check_bounds=False)))
-        eig = np.linalg.eigvalsh(R) if finite else np.full(R.shape[0], np.nan)
+        if not finite:
+            scalars = {"c_par": self.c_par, "c_perp": self.c_perp, **{k: v for k, v in self.parameters.items() if isinstance(v, (int, float))}}
+            shown = ", ".join(f"{k}={float(v):g}" for k, v in scalars.items())
+            raise ModelError(
+                f"the resistance matrix of {self.name!r} at the reference shape overflows ({shown}): give drag "
+                "coefficients and lengths whose products stay finite, e.g. of order 1 (a gait depends on c_perp / c_par only)"
+            )
+        eig = np.linalg.eigvalsh(R)
         if not np.all(np.isfinite(eig)) or eig.min() <= 0:
             raise ModelError(
                 f"the resistance matrix of {self.name!r} at the reference shape is not positive "

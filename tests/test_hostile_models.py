@@ -43,10 +43,12 @@ def test_extreme_drag_ratio_axis_in_a_sweep(tmp_path):
         load_sweep(path)
 
 
-@pytest.mark.parametrize("kwargs", [dict(length=1e200), dict(c_perp=1e300)])
-def test_an_overflowing_model_on_the_api_is_a_model_error(kwargs):
-    with pytest.raises(errors.ModelError, match="not positive definite"):
+@pytest.mark.parametrize("kwargs, shown", [(dict(length=1e200), "length=1e+200"), (dict(c_perp=1e300), "c_perp=1e+300")])
+def test_an_overflowing_model_on_the_api_is_a_model_error(kwargs, shown):
+    """The error names the value that overflowed, not the segments' bounds."""
+    with pytest.raises(errors.ModelError, match="overflows") as info:
         models.stretching(**kwargs)
+    assert shown in str(info.value) and "hi > lo" not in str(info.value)
 
 
 @pytest.mark.parametrize("name, kwargs, message", [
