@@ -311,7 +311,7 @@ def read_toml(path: str | Path, kind: str) -> dict[str, Any]:
         What it is, for messages (``"problem"``, ``"sweep"``).
     """
     try:
-        text = read_limited(path, MAX_FILE_BYTES, kind).decode("utf-8")
+        text = read_limited(path, MAX_FILE_BYTES, kind).decode("utf-8-sig")  # a leading byte-order mark (Windows editors) is not TOML
         return tomllib.loads(text)
     except OSError as exc:
         raise ProblemFileError(f"cannot read {kind} file {str(path)!r}: {exc.strerror or exc}") from None
@@ -414,7 +414,9 @@ def parse_problem(data: Mapping[str, Any], p: str) -> ProblemFile:
             if len(v) > MAX_LINKS:
                 raise file_error(p, f"parameters.{key} has {len(v)} entries; at most {MAX_LINKS} (gaitopt.limits)")
             params[key] = tuple(number_in_file(p, x, f"parameters.{key}", variables) for x in v)
-        elif isinstance(v, int) and not isinstance(v, bool) and key in INTEGER_PARAMETERS:
+        elif key in INTEGER_PARAMETERS:  # a count: the file's own value in the message, not a number made of it
+            if isinstance(v, bool) or not isinstance(v, int):
+                raise file_error(p, f"parameters.{key} must be an integer, written without quotes or a decimal point (e.g. {key} = 4), got {v!r}")
             params[key] = v
         else:
             params[key] = number_in_file(p, v, f"parameters.{key}", variables)

@@ -93,6 +93,28 @@ def test_files_that_are_not_utf8(tmp_path, capsys, kind):
     assert "not UTF-8" in run_cli(cmd, capsys, 2)
 
 
+@pytest.mark.parametrize("kind", ["problem", "sweep"])
+def test_a_byte_order_mark_is_not_part_of_the_file(tmp_path, kind):
+    """Windows editors start UTF-8 files with a byte-order mark: the same file without it, not a TOML error."""
+    text = BASE if kind == "problem" else SWEEP
+    plain, marked = tmp_path / "plain.toml", tmp_path / "marked.toml"
+    plain.write_text(text, encoding="utf-8")
+    marked.write_text(text, encoding="utf-8-sig")
+    assert marked.read_bytes().startswith(b"\xef\xbb\xbf")
+    loader = load_problem if kind == "problem" else load_sweep
+    a, b = loader(plain), loader(marked)
+    assert (a.model, a.parameters, a.planner_options) == (b.model, b.parameters, b.planner_options)
+    assert (a.target == b.target) if kind == "problem" else (a.axes == b.axes)
+
+
+@pytest.mark.parametrize("value", ['"4"', "4.0", "true"])
+def test_a_count_written_as_text_or_a_decimal_is_refused_as_written(tmp_path, value):
+    path = write(tmp_path, f'model = "nlink"\n[parameters]\nn = {value}\n[target]\nx = 0.01\n')
+    with pytest.raises(errors.ProblemFileError, match="parameters.n must be an integer, written without quotes") as info:
+        load_problem(path)
+    assert {'"4"': "'4'", "4.0": "4.0", "true": "True"}[value] in str(info.value)
+
+
 def test_results_file_not_utf8_or_not_rows(tmp_path, capsys):
     r = tmp_path / "r.jsonl"
     r.write_bytes(b'{"id": "a\xff"}\n')
