@@ -1,6 +1,8 @@
 """Issue 16, kind 12: extreme model parameters are refused with their name, or reported as a
 non-physical model, never a LinAlgError or OverflowError."""
 
+import re
+
 import numpy as np
 import pytest
 
@@ -37,10 +39,13 @@ def test_extreme_parameters_on_the_command_line(capsys):
     assert "--param.length = 1e+200 is outside" in run_cli(["brackets", "stretching", "--param", "length=1e200"], capsys, 2)
 
 
-def test_extreme_drag_ratio_axis_in_a_sweep(tmp_path):
-    path = write(tmp_path, 'model = "stretching"\n[axes]\nx = [0.01]\ndrag_ratio = [2.0, 1e6]\n', "s.toml")
-    with pytest.raises(errors.ProblemFileError, match="drag ratio c_perp / c_par = 1e\\+06 is outside"):
+@pytest.mark.parametrize("ratio, shown", [("1e6", "1e+06"), ("-1.0", "-1"), ("0.0", "0")])
+def test_extreme_drag_ratio_axis_in_a_sweep(tmp_path, ratio, shown):
+    """The message names the axis value written, not the c_perp made of it."""
+    path = write(tmp_path, f'model = "stretching"\n[axes]\nx = [0.01]\ndrag_ratio = [2.0, {ratio}]\n', "s.toml")
+    with pytest.raises(errors.ProblemFileError, match=f"axes.drag_ratio = {re.escape(shown)} is outside") as info:
         load_sweep(path)
+    assert "c_perp" not in str(info.value)
 
 
 @pytest.mark.parametrize("kwargs, shown", [(dict(length=1e200), "length=1e+200"), (dict(c_perp=1e300), "c_perp=1e+300")])
