@@ -47,6 +47,7 @@ import numpy as np
 
 import gaitopt
 from gaitopt import models
+from gaitopt.planner import check_planner, split_options
 from gaitopt.problem import unit_weights
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -159,7 +160,7 @@ def table_rows() -> list[dict]:
             times, main, gait = timed_plan(sw, options)
             rows.append({**row(name, form, gait), **timing(times, main)})
             rows[-1]["seconds_first"] = first
-            rows[-1]["compiled"] = gaitopt.Planner(sw, **options).options.compile
+            rows[-1]["compiled"] = check_planner(*split_options(sw, options)).compile  # the planner's choice, without building its NLP
             times, main, threaded = timed_plan(sw, {**options, "threads": THREADS})
             rows[-1].update(timing(times, main, "_threads"))
             rows[-1]["threads_same"] = bool(threaded.status == gait.status and threaded.efficiency() == rows[-1]["efficiency"])
