@@ -131,11 +131,13 @@ class SolverOptions:
         the caller is responsible for options that name files or libraries.
     threads
         How many independent IPOPT runs (a search's starts: the coarse screen's loops, the
-        efficiency's loops, the best-ranked loops) run at once, each in its own thread and
-        with its own solver instance. Results do not depend on it: every run is the same as
-        one after another. The default is 1, the limit 64; with ``progress``, which reports
-        one run at a time, ``threads > 1`` is an ``InputError``. The function evaluations
-        overlap; the IPOPT shipped with CasADi makes MUMPS factorisations take turns.
+        efficiency's loops, the best-ranked loops) run at once. On Linux each runs in a forked
+        process with its own copy of the built solver (:mod:`gaitopt._parallel`; not in a
+        daemonic process, such as a dask worker); elsewhere each in its own thread with its own
+        solver instance, where only the function evaluations overlap (the IPOPT shipped with
+        CasADi makes MUMPS factorisations take turns between threads). Results do not depend
+        on it: every run is the same as one after another. The default is 1, the limit 64; with
+        ``progress``, which reports one run at a time, ``threads > 1`` is an ``InputError``.
     search
         The global search of a solve without a warm start, by name:
         ``"screen"`` (default) solves every candidate loop on a coarse mesh and refines the

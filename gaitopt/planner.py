@@ -25,7 +25,7 @@ from typing import Any, Mapping, Sequence
 import casadi as ca
 import numpy as np
 
-from . import _compiled as compiled, _guesses as guesses, _interrupt as interrupt, _search, lie, se2
+from . import _compiled as compiled, _guesses as guesses, _interrupt as interrupt, _parallel, _search, lie, se2
 from ._callbacks import Progress, StopWhen, print_progress
 from ._interval import IntervalKernels
 from ._optimality import STILL_SEARCH, OptimalityEvidence, Search
@@ -385,7 +385,7 @@ class _Stage:
         self._refine_solver: ca.Function | None = None
         self._carried_solver: ca.Function | None = None
         self._stop = threading.Event()  # set: the runs of run_all stop at their next iteration
-        self._thread_solvers = self._new_thread_solvers()
+        self._thread_solvers: list[tuple[ca.Function, StopWhen]] | None = None  # built on first use (threads where no fork: run_all)
         self._retired: list[tuple[ca.Function, StopWhen]] = []  # solvers a run may still be using after a double Ctrl-C
         self.forget()
         self.build_time = time.perf_counter() - t0
@@ -482,15 +482,24 @@ class _Stage:
             out.append((self._make_solver({}, stop), stop))  # the callback must outlive its solver
         return out
 
+    @property
+    def thread_solvers(self) -> list[tuple[ca.Function, StopWhen]]:
+        """The solvers of :meth:`run_all`'s threads, with their stop callbacks (built on first use)."""
+        if self._thread_solvers is None:
+            self._thread_solvers = self._new_thread_solvers()
+        return self._thread_solvers
+
     def run_all(self, starts: Sequence[tuple[str, np.ndarray]], p: np.ndarray) -> list[_Attempt]:
         """Runs of the default solver from each ``(label, x0)``, in order; up to ``options.threads`` at once.
 
-        CasADi releases the GIL while IPOPT runs, so the runs overlap (the function
-        evaluations; the IPOPT shipped with CasADi makes MUMPS factorisations take turns). An
-        ``nlpsol`` must not be called from two threads at once, so each thread takes its own
-        instance (they share the derivative functions); each run is the same as it would be
-        alone. If a run raises, or Ctrl-C arrives (in the main thread: IPOPT in a thread does
-        not see it), the running ones stop at their next iteration and the rest are dropped.
+        On Linux the runs go to forked processes (:mod:`gaitopt._parallel`): the IPOPT shipped
+        with CasADi makes MUMPS factorisations, most of an iteration, take turns between threads.
+        Elsewhere (or in a daemonic process) they run in threads: CasADi releases the GIL while
+        IPOPT runs, so the function evaluations overlap. An ``nlpsol`` must not be called from two
+        threads at once, so each thread takes its own instance (they share the derivative
+        functions). Either way each run is the same as it would be alone. If a run raises, or
+        Ctrl-C arrives (in the main thread: IPOPT in a thread or a child does not see it), the
+        running ones stop (threads at their next iteration, children at once) and the rest are dropped.
 
         Parameters
         ----------
@@ -507,8 +516,11 @@ class _Stage:
         threads = min(self.options.threads, len(starts))
         if threads <= 1:
             return [self.run(self.solver, label, x0, p) for label, x0 in starts]
+        interrupt.install()
+        if _parallel.can_fork():
+            return _parallel.forked_runs(lambda label, x0: self.run(self.solver, label, x0, p, in_thread=True), starts, threads)
         free: queue.SimpleQueue[ca.Function] = queue.SimpleQueue()
-        for solver, _ in self._thread_solvers[:threads]:
+        for solver, _ in self.thread_solvers[:threads]:
             free.put(solver)
 
         def work(label: str, x0: np.ndarray) -> _Attempt:
@@ -518,7 +530,6 @@ class _Stage:
             finally:
                 free.put(solver)
 
-        interrupt.install()
         self._stop.clear()
         pool = ThreadPoolExecutor(threads, thread_name_prefix="gaitopt-ipopt")
         try:
@@ -531,8 +542,8 @@ class _Stage:
             try:
                 pool.shutdown(wait=True, cancel_futures=True)
             except BaseException:  # a second Ctrl-C while they stop: runs may still use these solvers, the next call takes new ones
-                self._retired += self._thread_solvers
-                self._thread_solvers = self._new_thread_solvers()
+                self._retired += self.thread_solvers
+                self._thread_solvers = None  # the next call takes new ones
                 raise
 
     def report(self, a: _Attempt) -> StartReport:
@@ -757,8 +768,9 @@ class Planner:
           moves its kinks, so a second refinement looks at its own defects again (halving every
           interval instead was measured to fail where this passes: stretching's most efficient
           forward gait failed with a pose error of 5.4e-6 on 180 intervals).
-        * ``threads``: how many independent runs (a search's starts) overlap, each in its own
-          thread (default 1; the results do not depend on it). Not with ``progress``.
+        * ``threads``: how many independent runs (a search's starts) overlap, each in a forked
+          process on Linux, else in its own thread (default 1; the results do not depend on it).
+          Not with ``progress``.
         * ``compile``: evaluate the per-interval functions as compiled C (``gaitopt._compiled``):
           IPOPT iterations about twice as fast, for seconds of compiling once per model
           (cached on disk; every mesh and start shares the libraries). Needs a C compiler and a

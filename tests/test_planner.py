@@ -296,13 +296,19 @@ def test_progress_reports_each_iteration():
     assert all(np.isfinite(f) and viol >= 0 for _, f, viol in seen)
 
 
+@pytest.mark.parametrize("forked", [True, False], ids=["processes", "threads"])
 @pytest.mark.parametrize(
     "options",
     [dict(), dict(objective="efficiency", direction=(1.0, 0.0, 0.0), transverse="zero", refine=0, start="reference")],
     ids=["screen", "efficiency-loops"],
 )
-def test_threads_give_the_same_runs_and_gait(options):
-    """Each thread has its own IPOPT instance: every run, and so the answer, is the one of a serial search."""
+def test_threads_give_the_same_runs_and_gait(options, forked, monkeypatch):
+    """Each thread (or forked process, on Linux) has its own IPOPT instance: every run, and so the answer, is the one of a serial search."""
+    from gaitopt import _parallel
+
+    if forked and not _parallel.can_fork():
+        pytest.skip("no fork here: the runs overlap in threads")
+    monkeypatch.setattr(_parallel, "can_fork", lambda: forked)
     target = None if options else (0.02, 0.0, 0.0)
     serial, threaded = (plan(models.purcell(), target, intervals=12, threads=n, throw=False, **options) for n in (1, 2))
     assert serial.optimality.candidates > 2 and serial.succeeded
@@ -324,7 +330,7 @@ def _threaded_stage_and_starts(count):
 def test_a_threaded_run_stops_when_asked():
     """The runs of other threads never see SIGINT: the iteration callback stops them instead."""
     stage, starts, p = _threaded_stage_and_starts(1)
-    solver, _ = stage._thread_solvers[0]
+    solver, _ = stage.thread_solvers[0]
     stage._stop.set()
     stopped = stage.run(solver, *starts[0], p, in_thread=True)
     stage._stop.clear()
@@ -333,8 +339,9 @@ def test_a_threaded_run_stops_when_asked():
 
 
 def test_a_run_that_raises_in_a_thread_stops_the_others(monkeypatch):
-    from gaitopt import planner as planner_module
+    from gaitopt import _parallel, planner as planner_module
 
+    monkeypatch.setattr(_parallel, "can_fork", lambda: False)  # the threads' path (where there is no fork)
     stage, starts, p = _threaded_stage_and_starts(4)
     original, finished = planner_module._Stage.run, []
 
@@ -349,6 +356,75 @@ def test_a_run_that_raises_in_a_thread_stops_the_others(monkeypatch):
     with pytest.raises(ValueError, match="a broken start"):
         stage.run_all(starts, p)
     assert len(finished) < len(starts) and all(status == "User_Requested_Stop" for status in finished)
+
+
+def _forked_stage_and_starts(count):
+    from gaitopt import _parallel
+
+    if not _parallel.can_fork():
+        pytest.skip("no fork here: the runs overlap in threads")
+    return _threaded_stage_and_starts(count)
+
+
+@pytest.mark.parametrize("failure", ["raises", "dies"])
+def test_a_run_that_fails_in_a_forked_process_fails_here_and_leaves_no_child(monkeypatch, failure):
+    """A run that raises in a child raises the same here; a child that dies is a BrokenProcessPool, not a hang."""
+    import multiprocessing
+    import os
+    from concurrent.futures.process import BrokenProcessPool
+
+    from gaitopt import planner as planner_module
+
+    stage, starts, p = _forked_stage_and_starts(4)
+    original, parent = planner_module._Stage.run, os.getpid()
+
+    def run(self, solver, label, x0, p, lam_x=0, lam_g=0, in_thread=False):
+        if label == starts[1][0] and os.getpid() != parent:  # in a child only
+            if failure == "dies":
+                os._exit(3)
+            raise ValueError("a broken start")
+        return original(self, solver, label, x0, p, lam_x, lam_g, in_thread)
+
+    monkeypatch.setattr(planner_module._Stage, "run", run)
+    with pytest.raises(BrokenProcessPool if failure == "dies" else ValueError, match=None if failure == "dies" else "a broken start"):
+        stage.run_all(starts, p)
+    assert multiprocessing.active_children() == []
+    assert all(a.converged for a in stage.run_all(starts[2:], p))  # the stage runs again
+
+
+def test_ctrl_c_during_forked_runs_stops_the_children_at_once():
+    """The children ignore SIGINT; the parent's KeyboardInterrupt terminates them instead of waiting for their runs."""
+    import multiprocessing
+    import os
+    import signal
+    import threading
+    import time
+
+    from gaitopt import _parallel
+
+    if not _parallel.can_fork():
+        pytest.skip("no fork here: the runs overlap in threads")
+    threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGINT)).start()
+    t0 = time.perf_counter()
+    with pytest.raises(KeyboardInterrupt):
+        _parallel.forked_runs(lambda label, x0: time.sleep(30), [("a", np.zeros(1)), ("b", np.zeros(1))], 2)
+    assert time.perf_counter() - t0 < 10 and multiprocessing.active_children() == []
+
+
+def test_no_fork_in_a_daemonic_process():
+    """A daemonic process (e.g. a dask worker) may not have children: its runs overlap in threads."""
+    import multiprocessing
+
+    from gaitopt import _parallel
+
+    if not _parallel.can_fork():
+        pytest.skip("no fork here")
+    ctx = multiprocessing.get_context("fork")
+    out = ctx.Queue()
+    child = ctx.Process(target=lambda: out.put(_parallel.can_fork()), daemon=True)
+    child.start()
+    assert out.get(timeout=30) is False
+    child.join(30)
 
 
 @pytest.mark.parametrize(
