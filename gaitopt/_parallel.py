@@ -10,21 +10,25 @@ the starts' indices and the attempts), so the runs overlap whole: 11 of telescop
 processes, every run the same to the bit.
 
 Forking is used where it is safe and cheap: on Linux, outside daemonic processes (which may not
-have children, e.g. dask's workers); elsewhere the planner's runs overlap in threads
-(:meth:`gaitopt.planner._Stage.run_all`). The children ignore SIGINT: Ctrl-C reaches the
+have children, e.g. dask's workers), and while no other thread of this process is in a gaitopt
+solve (:func:`solving`): a child inherits every lock as it was at the fork, and IPOPT's lock
+around MUMPS, held by a solve in another thread, would never be released in it. Elsewhere, or
+then, the planner's runs overlap in threads (:meth:`gaitopt.planner._Stage.run_all`). The children ignore SIGINT: Ctrl-C reaches the
 parent, which stops them (SIGTERM) and raises ``KeyboardInterrupt``; a run that raises in a child
 raises in the parent, and a child that dies is a ``BrokenProcessPool``.
 """
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import multiprocessing
 import signal
 import sys
+import threading
 import warnings
 from concurrent.futures import ProcessPoolExecutor
-from typing import Any, Callable, Sequence
+from typing import Any, Callable, Iterator, Sequence
 
 import numpy as np
 
@@ -32,6 +36,21 @@ import numpy as np
 # fork), so that no closure or solver is pickled; a token per call keeps concurrent calls apart.
 _JOBS: dict[int, tuple[Callable[[str, np.ndarray], Any], Sequence[tuple[str, np.ndarray]]]] = {}
 _TOKENS = itertools.count()
+_SOLVES = 0  # gaitopt's IPOPT solves running in this process (solving); no fork starts while one runs
+_FORK_LOCK = threading.Lock()  # held while children are forked, and to count the solves
+
+
+@contextlib.contextmanager
+def solving() -> Iterator[None]:
+    """Mark one IPOPT solve of this process: while it runs, :func:`forked_runs` does not fork."""
+    global _SOLVES
+    with _FORK_LOCK:
+        _SOLVES += 1
+    try:
+        yield
+    finally:
+        with _FORK_LOCK:
+            _SOLVES -= 1
 
 
 def can_fork() -> bool:
@@ -39,8 +58,12 @@ def can_fork() -> bool:
     return sys.platform.startswith("linux") and not multiprocessing.current_process().daemon
 
 
-def _ignore_sigint() -> None:
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
+def _child_init() -> None:
+    """A forked child's start: Ctrl-C is the parent's to handle, and the fork lock, held by the
+    parent's forking thread when it was copied, is a new one here."""
+    global _FORK_LOCK, _SOLVES
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _FORK_LOCK, _SOLVES = threading.Lock(), 0
 
 
 def _run_job(token: int, index: int) -> Any:
@@ -49,8 +72,9 @@ def _run_job(token: int, index: int) -> Any:
     return run(label, x0)
 
 
-def forked_runs(run: Callable[[str, np.ndarray], Any], starts: Sequence[tuple[str, np.ndarray]], workers: int) -> list[Any]:
-    """``[run(label, x0) for label, x0 in starts]``, computed by ``workers`` forked processes.
+def forked_runs(run: Callable[[str, np.ndarray], Any], starts: Sequence[tuple[str, np.ndarray]], workers: int) -> list[Any] | None:
+    """``[run(label, x0) for label, x0 in starts]``, computed by ``workers`` forked processes;
+    ``None``, with nothing run, while another thread of this process is in a solve (:func:`solving`).
 
     Parameters
     ----------
@@ -64,16 +88,18 @@ def forked_runs(run: Callable[[str, np.ndarray], Any], starts: Sequence[tuple[st
 
     Returns
     -------
-    list
-        The attempts, in the order of ``starts``.
+    list or None
+        The attempts, in the order of ``starts``; ``None`` when it did not fork.
     """
     token = next(_TOKENS)
     _JOBS[token] = (run, starts)
     pool = None
     try:
-        with warnings.catch_warnings():  # Python >= 3.12 warns of fork in a process with threads; the children only run IPOPT
+        with _FORK_LOCK, warnings.catch_warnings():  # Python >= 3.12 warns of fork with threads: see solving
+            if _SOLVES:
+                return None
             warnings.filterwarnings("ignore", message=".*fork.*", category=DeprecationWarning)
-            pool = ProcessPoolExecutor(min(workers, len(starts)), mp_context=multiprocessing.get_context("fork"), initializer=_ignore_sigint)
+            pool = ProcessPoolExecutor(min(workers, len(starts)), mp_context=multiprocessing.get_context("fork"), initializer=_child_init)
             futures = [pool.submit(_run_job, token, i) for i in range(len(starts))]  # the first submit forks every child
         return [f.result() for f in futures]
     except BaseException:  # Ctrl-C, a run that raised, a child that died: stop the others now

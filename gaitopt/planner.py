@@ -457,7 +457,8 @@ class _Stage:
             lbg = lbg.copy()
             lbg[tr.displacement_row] = displacement_floor
         args = dict(x0=x0, p=p, lbx=tr.lbx, ubx=tr.ubx, lbg=lbg, ubg=tr.ubg, lam_x0=lam_x, lam_g0=lam_g)
-        out = solver(**args) if in_thread else interrupt.call(solver, **args)  # SIGINT reaches the main thread only
+        with _parallel.solving():  # no fork while it runs (see gaitopt._parallel)
+            out = solver(**args) if in_thread else interrupt.call(solver, **args)  # SIGINT reaches the main thread only
         elapsed = time.perf_counter() - t
         st = solver.stats()
         g = np.asarray(out["g"]).ravel()
@@ -518,7 +519,9 @@ class _Stage:
             return [self.run(self.solver, label, x0, p) for label, x0 in starts]
         interrupt.install()
         if _parallel.can_fork():
-            return _parallel.forked_runs(lambda label, x0: self.run(self.solver, label, x0, p, in_thread=True), starts, threads)
+            forked = _parallel.forked_runs(lambda label, x0: self.run(self.solver, label, x0, p, in_thread=True), starts, threads)
+            if forked is not None:  # else another thread is in a solve: threads, below
+                return forked
         free: queue.SimpleQueue[ca.Function] = queue.SimpleQueue()
         for solver, _ in self.thread_solvers[:threads]:
             free.put(solver)

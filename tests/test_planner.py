@@ -411,6 +411,21 @@ def test_ctrl_c_during_forked_runs_stops_the_children_at_once():
     assert time.perf_counter() - t0 < 10 and multiprocessing.active_children() == []
 
 
+def test_no_fork_while_another_thread_solves():
+    """A child would inherit IPOPT's MUMPS lock as a solve in another thread holds it: then the runs overlap in threads."""
+    import multiprocessing
+
+    from gaitopt import _parallel
+
+    stage, starts, p = _forked_stage_and_starts(2)
+    with _parallel.solving():  # what a solve in another thread marks
+        assert _parallel.forked_runs(lambda label, x0: 1, starts, 2) is None
+        threaded = stage.run_all(starts, p)
+    forked = stage.run_all(starts, p)
+    assert [(a.iterations, a.objective) for a in threaded] == [(a.iterations, a.objective) for a in forked]
+    assert all(a.converged for a in forked) and multiprocessing.active_children() == []
+
+
 def test_no_fork_in_a_daemonic_process():
     """A daemonic process (e.g. a dask worker) may not have children: its runs overlap in threads."""
     import multiprocessing
