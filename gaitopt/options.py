@@ -133,7 +133,8 @@ class SolverOptions:
         How many independent IPOPT runs (a search's starts: the coarse screen's loops, the
         efficiency's loops, the best-ranked loops) run at once. On Linux each runs in a forked
         process with its own copy of the built solver (:mod:`gaitopt._parallel`; not in a
-        daemonic process, such as a dask worker); elsewhere each in its own thread with its own
+        daemonic process, such as a dask worker, nor while another thread of the process is in
+        a gaitopt solve); elsewhere each in its own thread with its own
         solver instance, where only the function evaluations overlap (the IPOPT shipped with
         CasADi makes MUMPS factorisations take turns between threads). Results do not depend
         on it: every run is the same as one after another. The default is 1, the limit 64; with
