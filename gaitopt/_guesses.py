@@ -360,10 +360,10 @@ def objective_loops(pb: PlanningProblem, s0: np.ndarray, count: int) -> list[Loo
     if pb.objective == "efficiency" and any(t[0] < 0 for t in scored):
         scored = [t for t in scored if t[0] < 0]  # only the loops that move along the direction
     scored.sort(key=lambda t: t[:4])  # a loop before its repeat as another's reversal
-    return _without_mirror_images(pb, s0, [t[4] for t in scored])[:count]
+    return _without_repeated_starts(pb, s0, [t[4] for t in scored])[:count]
 
 
-def _without_mirror_images(pb: PlanningProblem, s0: np.ndarray, loops: list[Loop]) -> list[Loop]:
+def _without_repeated_starts(pb: PlanningProblem, s0: np.ndarray, loops: list[Loop]) -> list[Loop]:
     """``loops`` without repeats and without those that are the mirror image of an earlier one, for a symmetry of
     the problem (:func:`symmetries`) that fixes ``s0`` (and a free stroke's end shape) and leaves the maximised objective
     unchanged (weights ``w`` with ``D w = w``; ``|(x, y)|`` under every ``D``): the mirror image

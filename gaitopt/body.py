@@ -259,7 +259,7 @@ class Swimmer:
         R = np.asarray(R)  # issue 16: an overflowing model is a ModelError, not a LinAlgError
         finite = np.all(np.isfinite(R)) and np.all(np.isfinite(self.metric(self.reference_shape, check_bounds=False)))
         if not finite:
-            scalars = {"c_par": self.c_par, "c_perp": self.c_perp, **{k: v for k, v in self.parameters.items() if isinstance(v, (int, float))}}
+            scalars = {"c_par": self.c_par, "c_perp": self.c_perp, **{k: v for k, v in self.parameters.items() if isinstance(v, (int, float)) and not isinstance(v, bool)}}
             shown = ", ".join(f"{k}={float(v):g}" for k, v in scalars.items())
             raise ModelError(
                 f"the resistance matrix of {self.name!r} at the reference shape overflows ({shown}): give drag "

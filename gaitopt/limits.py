@@ -279,7 +279,24 @@ def check_model_scales(parameters: Any, where: str = "parameters", ratio: bool =
     if not (_real(c_par) and _real(c_perp)):  # the model's own check
         return
     c_par, c_perp = float(c_par), float(c_perp)
-    if c_par > 0 and c_perp > 0 and not 1 / MAX_DRAG_RATIO <= c_perp / c_par <= MAX_DRAG_RATIO:
-        raise InputError(
-            f"{where}: the drag ratio c_perp / c_par = {c_perp / c_par:g} is outside [{1 / MAX_DRAG_RATIO:g}, {MAX_DRAG_RATIO:g}] (gaitopt.limits)"
-        )
+    if c_par > 0 and c_perp > 0:
+        check_drag_ratio(c_perp / c_par, f"{where}: the drag ratio c_perp / c_par")
+
+
+def check_drag_ratio(ratio: float, name: str) -> None:
+    """Refuse a drag ratio ``C_perp / C_par`` outside ``[1 / MAX_DRAG_RATIO, MAX_DRAG_RATIO]``.
+
+    Parameters
+    ----------
+    ratio
+        The ratio (a finite number).
+    name
+        How the message names it.
+
+    Raises
+    ------
+    InputError
+        The ratio is outside the range (zero and negative ones too); the message names it.
+    """
+    if not 1 / MAX_DRAG_RATIO <= ratio <= MAX_DRAG_RATIO:
+        raise InputError(f"{name} = {ratio:g} is outside [{1 / MAX_DRAG_RATIO:g}, {MAX_DRAG_RATIO:g}] (gaitopt.limits)")

@@ -50,7 +50,7 @@ import numpy as np
 
 from .body import check_integer
 from .errors import GaitoptError, InputError, ResultsFileError
-from .limits import MAX_AXIS_VALUES, MAX_CYCLES, MAX_DRAG_RATIO, MAX_TASKS, check_model_scales, check_target_reach
+from .limits import MAX_AXIS_VALUES, MAX_CYCLES, MAX_TASKS, check_drag_ratio, check_model_scales, check_target_reach
 from .problem import TARGET_FREE_OBJECTIVES, cycle_displacement
 from .problem_file import TOP, Key, file_error, file_variables, number_in_file
 
@@ -231,8 +231,10 @@ def load_sweep(path: str | Path) -> SweepSpec:
     # "auto" is decided where a task runs (run_chunk); left to the planner's default here
     compile_check = {True: True, False: False}.get(compile_, None)
     for v in axes.get("drag_ratio", ()):  # checked as the axis the user wrote, not as the c_perp made of it
-        if not 1 / MAX_DRAG_RATIO <= v <= MAX_DRAG_RATIO:
-            raise file_error(p, f"axes.drag_ratio = {v:g} is outside [{1 / MAX_DRAG_RATIO:g}, {MAX_DRAG_RATIO:g}] (C_perp / C_par; gaitopt.limits)")
+        try:
+            check_drag_ratio(v, "axes.drag_ratio")
+        except InputError as exc:
+            raise file_error(p, str(exc)) from None
     controllable: set[str] = set()  # the model parameters whose verdict was checked (it does not depend on the cycles)
     for group in _groups(spec):  # every group's model must build (e.g. lengths inside the bounds)
         params = _model_parameters(spec, group)

@@ -415,7 +415,7 @@ def test_efficiency_starts_move_forward_a_backward_loop_by_its_reversal(name):
     for loop in backward:
         reversal = loop.reversed()
         if guesses.displacement(pb, s0, reversal)[0] > 0:
-            assert len(guesses._without_mirror_images(pb, s0, kept + [reversal])) == len(kept), loop.label  # it, or its mirror image, is a start
+            assert len(guesses._without_repeated_starts(pb, s0, kept + [reversal])) == len(kept), loop.label  # it, or its mirror image, is a start
 
 
 def test_the_efficiencys_loops_at_half_size_are_named_apart_from_the_full_size_ones():
@@ -472,14 +472,14 @@ def test_reversed_loops_are_dropped_only_where_the_distance_in_any_direction_is_
         np.testing.assert_allclose(np.hypot(g_back[0], g_back[1]), np.hypot(g[0], g[1]), rtol=1e-9)
         reversal = loop.reversed().vector()
         assert not any(np.allclose(reversal, k.vector(), rtol=0, atol=1e-9) for k in kept[:i] + kept[i + 1:]), loop.label
-        assert len(guesses._without_mirror_images(anywhere, s0, kept + [loop.reversed()])) == len(kept)
+        assert len(guesses._without_repeated_starts(anywhere, s0, kept + [loop.reversed()])) == len(kept)
     # a forward swim, a free stroke's free end: the reversal is another start
     forward = make_problem(sw, objective="efficiency", direction=FORWARD, transverse="zero")
     open_end = make_problem(sw, objective="displacement", max_rate=2.0, periodic=False, end="free")
     assert not guesses.reversal_keeps_the_objective(forward) and not guesses.reversal_keeps_the_objective(open_end)
     loop = kept[0]
-    assert len(guesses._without_mirror_images(forward, s0, [loop, loop.reversed()])) == 2
-    assert len(guesses._without_mirror_images(open_end, s0, [loop, loop.reversed()])) == 2
+    assert len(guesses._without_repeated_starts(forward, s0, [loop, loop.reversed()])) == 2
+    assert len(guesses._without_repeated_starts(open_end, s0, [loop, loop.reversed()])) == 2
 
 
 def test_evidence_of_a_maximised_objective_and_its_old_files(tmp_path):
