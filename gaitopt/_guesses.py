@@ -297,7 +297,12 @@ def loop_nodes(pb: PlanningProblem, s0: np.ndarray, loop: Loop, tau: np.ndarray)
 
 
 def objective_loops(pb: PlanningProblem, s0: np.ndarray, count: int) -> list[Loop]:
-    """The ``count`` best loops for the target-free objectives, ranked by the objective itself.
+    """The ``count`` best loops for the target-free objectives (:func:`scored_objective_loops`)."""
+    return [loop for loop, _ in scored_objective_loops(pb, s0)[:count]]
+
+
+def scored_objective_loops(pb: PlanningProblem, s0: np.ndarray) -> list[tuple[Loop, float]]:
+    """Every candidate loop for the target-free objectives with its score, ranked by the objective itself, best first.
 
     Every candidate loop (:func:`candidate_loops`) is tried at the largest radius and, for
     the efficiency (whose optimum may be a loop of any size), at half of it (labelled
@@ -360,7 +365,8 @@ def objective_loops(pb: PlanningProblem, s0: np.ndarray, count: int) -> list[Loo
     if pb.objective == "efficiency" and any(t[0] < 0 for t in scored):
         scored = [t for t in scored if t[0] < 0]  # only the loops that move along the direction
     scored.sort(key=lambda t: t[:4])  # a loop before its repeat as another's reversal
-    return _without_repeated_starts(pb, s0, [t[4] for t in scored])[:count]
+    score_of = {id(t[4]): -t[0] for t in scored}
+    return [(loop, score_of[id(loop)]) for loop in _without_repeated_starts(pb, s0, [t[4] for t in scored])]
 
 
 def _without_repeated_starts(pb: PlanningProblem, s0: np.ndarray, loops: list[Loop]) -> list[Loop]:

@@ -52,6 +52,16 @@ SCALE_PARAMETERS = ("c_par", "c_perp", "length", "min_length", "max_length", "li
 # stretching, forward, d / E -> 0.01326 for small loops): 99.8% of a budget of 1e-6 used, 94% of
 # 1e-8, and at 1e-9 an "optimal" gait of energy 1e-14 moving backwards.
 MIN_ENERGY_BUDGET = 1e-6
+# A displacement objective on a closed shape path (periodic, or a free stroke with end="start")
+# has a candidate loop that moves at least MIN_LOOP_DISPLACEMENT per cycle (model length units)
+# within its bounds (the rate bound, the shape bounds, the duration): IPOPT holds the dynamics to
+# 1e-10 (absolute), and a smaller displacement is lost in it, even with the objective scaled to
+# order one (gaitopt.planner.SCALED_DECADE). Measured (session 28, stretching forward within
+# max_rate = r, whose best loop scores 3.4e-3 r^2): r = 1e-4 (score 3.4e-11) moved d / r^2 =
+# 0.009822 against 0.009831 at r = 1e-3; r = 1e-5 (3.4e-13) 0.009975, y and theta 1e-4 d off zero;
+# r = 1e-6 an "optimal" gait moving backwards. Sliding, whose loops move at third order
+# (score 4e-12 at r = 1e-3), moved d / r^3 = 0.09169 there against 0.09175 at r = 3e-3.
+MIN_LOOP_DISPLACEMENT = 1e-12
 # IPOPT takes a bound at or above its nlp_upper_bound_inf (1e19, gaitopt leaves it so) for no
 # bound at all: a rate bound or an energy budget that large would silently bound nothing, and
 # a displacement objective kept finite by it alone would run to its iteration limit (measured:

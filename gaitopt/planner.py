@@ -33,7 +33,7 @@ from .body import Swimmer, check_integer
 from .controllability import controllability
 from .errors import InputError, PlanningError, UncontrollableError, UnknownNameError
 from .gait import Gait, SolverReport, StartReport, Status, Verification
-from .limits import check_target_reach
+from .limits import MIN_LOOP_DISPLACEMENT, check_target_reach
 from .options import Discretisation, SolverOptions
 from .problem import EndCondition, PlanningProblem, cycle_displacement, make_problem, validate_target
 from ._transcription import Transcription
@@ -225,6 +225,45 @@ def objective_decade(objective: float) -> int:
     return max(0, int(np.round(-np.log10(f))))
 
 
+# IPOPT's tolerances are absolute (tol 1e-10, its barrier down to mu_min = 1e-11): the barrier
+# terms outweigh a tiny maximised objective and hold the iterate away from the bounds that make
+# its optimum. Measured (session 28, stretching forward, the displacement within max_rate = r,
+# T = 1, whose small loops move d ~ 0.0098 r^2): unscaled, d / r^2 = 0.00992 at r = 1e-2,
+# 0.00666 at 1e-3, 7.4e-6 at 1e-4 and -3.3e-5 at 1e-5 (backwards), each reported optimal;
+# with the objective scaled to order one, 0.00994, 0.00983, 0.00982 and 0.00998. So the
+# displacement and the efficiency are scaled by 10^k (IPOPT's obj_scaling_factor; the optimum
+# is unchanged), k the objective_decade of the best candidate loop's score, when k >= 3 (a score
+# below ~0.003). The scores underestimate the optima by up to 10x (the efficiency's d / L:
+# stretching's 0.0192 and telescopic's 0.0069 against optima of 0.118 and 0.075; the fastest
+# gaits within |u| <= 2, whose loops are shrunk to the bound: stretching's 0.0163 against
+# d = 0.109), and above this threshold the bias was below 1e-7 relative (stretching's and
+# growing's fastest forward gaits, d = 0.10868 and 0.24892, scaled by 10: they moved by 3e-8 and
+# 1.3e-8), so every shipped and benchmarked plan keeps its measured path.
+SCALED_DECADE = 3
+
+
+def _objective_scaling(scored_loops: Sequence[tuple[guesses.Loop, float]]) -> float:
+    """IPOPT's ``obj_scaling_factor`` of a maximised objective: ``10^k`` when its best candidate loop
+    (``scored_loops[0]``, :func:`gaitopt._guesses.scored_objective_loops`) scores below ~0.003
+    (``k = objective_decade(score) >= SCALED_DECADE``), else 1."""
+    k = objective_decade(scored_loops[0][1]) if scored_loops else 0
+    return 10.0**k if k >= SCALED_DECADE else 1.0
+
+
+def _check_loop_displacement(problem: PlanningProblem, scored_loops: Sequence[tuple[guesses.Loop, float]]) -> None:
+    """Refuse a displacement objective whose best candidate loop moves less than
+    :data:`~gaitopt.limits.MIN_LOOP_DISPLACEMENT` per cycle within its bounds (IPOPT would lose it)."""
+    best = scored_loops[0][1] if scored_loops else 0.0
+    if 0 < best < MIN_LOOP_DISPLACEMENT:  # a loop that moves nowhere forward is another matter (the search finds no motion)
+        rates = ", ".join("none" if not np.isfinite(r) else f"{r:g}" for r in problem.max_rate)
+        raise InputError(
+            f"objective='displacement': the best candidate loop within the bounds (max_rate = [{rates}], duration = "
+            f"{problem.nominal_duration:g}, the shape bounds) moves {best:.3g} per cycle, below {MIN_LOOP_DISPLACEMENT:g}, the "
+            "smallest displacement the solver resolves (it holds the dynamics to 1e-10; gaitopt.limits): raise max_rate or the "
+            "duration, or use the model in other units"
+        )
+
+
 def refined_mesh(mesh: np.ndarray, defects: np.ndarray, tolerance: float, reduction: float = REDUCTION_AT_A_KINK) -> np.ndarray:
     """Halve, repeatedly, the intervals of ``mesh`` whose local errors ``defects`` are largest.
 
@@ -365,10 +404,11 @@ class _Stage:
 
     def __init__(
         self, problem: PlanningProblem, discretisation: Discretisation, options: SolverOptions, displacement_row: bool = False,
-        kernels: IntervalKernels | None = None,
+        kernels: IntervalKernels | None = None, objective_scaling: float = 1.0,
     ) -> None:
         t0 = time.perf_counter()
         self.problem, self.discretisation, self.options = problem, discretisation, options
+        self.objective_scaling = objective_scaling  # IPOPT's obj_scaling_factor of every run (see SCALED_DECADE)
         d = discretisation
         self.transcription = tr = Transcription(
             problem, d.intervals, d.degree, d.scheme, mesh=d.mesh, compile=options.compile, displacement_row=displacement_row, kernels=kernels
@@ -403,8 +443,10 @@ class _Stage:
         self.last, self.last_g_c = attempt, g_c
 
     def _make_solver(self, start_options: Mapping[str, Any], iteration_callback: ca.Callback | None = None) -> ca.Function:
-        # precedence: the user's options, then the kind of start's (_WARM, _REFINE), then gaitopt's defaults
-        opts = {**_IPOPT_DEFAULTS, **start_options, **self.options.ipopt}
+        # precedence: the user's options, then the kind of start's (_WARM, _REFINE), then the
+        # problem's objective scaling (SCALED_DECADE), then gaitopt's defaults
+        scaling = {"obj_scaling_factor": self.objective_scaling} if self.objective_scaling != 1.0 else {}
+        opts = {**_IPOPT_DEFAULTS, **scaling, **start_options, **self.options.ipopt}
         # every derivative is supplied (none is taken through a compiled function, hence
         # no_nlp_grad); the multipliers of the parameters are not needed
         nlp_opts: dict[str, Any] = {"ipopt": opts, "print_time": False, "error_on_fail": False, "calc_lam_p": False, "no_nlp_grad": True}
@@ -812,7 +854,15 @@ class Planner:
         self.options: SolverOptions = solver
         # one interval's functions, shared by every mesh's NLP (the base, half, coarse and refined meshes)
         self._kernels = IntervalKernels(problem, discretisation.degree, discretisation.scheme)
-        self._base = _Stage(problem, discretisation, solver, kernels=self._kernels)
+        # the candidate loops of a maximised objective, ranked by it: the starts of its searches, and
+        # the scale of its objective where the shape ends where it starts (an open stroke's straight
+        # start moves at first order, its loops at second: they would not predict its optimum)
+        self._scored_loops = [] if problem.needs_target else guesses.scored_objective_loops(problem, problem.nominal_start)
+        closed = problem.end is EndCondition.START
+        if closed and problem.objective == "displacement":
+            _check_loop_displacement(problem, self._scored_loops)
+        self._scaling = _objective_scaling(self._scored_loops) if closed else 1.0
+        self._base = _Stage(problem, discretisation, solver, kernels=self._kernels, objective_scaling=self._scaling)
         self._stage = self._base  # the mesh that solves the next target
         self._refined: dict[bytes, _Stage] = {}
         self._coarse: _Stage | None = None  # the global search's coarse mesh, built on first use
@@ -1075,7 +1125,7 @@ class Planner:
             if pb.needs_target:
                 loops = guesses.ranked_loops(pb, s0, g_c, count)
             elif self.options.search is Search.NONE or not _searches_every_loop(pb) or refining:  # refining: the fallback, one loop
-                loops = guesses.objective_loops(pb, s0, count)
+                loops = [loop for loop, _ in self._scored_loops[:count]]
             else:
                 # The global search of the efficiency (every distinct candidate loop that moves
                 # along the direction) and of the displacement within an energy budget (every
@@ -1091,7 +1141,7 @@ class Planner:
                 # (session 11, when that answer was one stroke; since the energy floor's smoothing it is four).
                 # For the displacement under a rate bound all loops gained nothing on four models,
                 # at up to 6x the time. Since session 16 the loops run on half the mesh (_search.every_loop).
-                loops = guesses.objective_loops(pb, s0, _search.ALL_LOOPS)
+                loops = [loop for loop, _ in self._scored_loops[: _search.ALL_LOOPS]]
                 screen = ([], len(loops))
             half = self._half_stage() if screen is not None else None
             if half is not None:  # every loop on half the mesh first (see _search)
@@ -1120,7 +1170,9 @@ class Planner:
         if not d > 0:
             return []
         if self._growth is None:  # the same NLP with the displacement as a row, built on first use
-            self._growth = _Stage(self.problem, self.discretisation, self.options, displacement_row=True, kernels=self._kernels)
+            self._growth = _Stage(
+                self.problem, self.discretisation, self.options, displacement_row=True, kernels=self._kernels, objective_scaling=self._scaling
+            )
             self.build_time += self._growth.build_time
         label = f"grown to {GROWTH:g} d of {best.label}"
         grown = self._growth.run(self._growth.solver, label, best.x, p, displacement_floor=GROWTH * d)
@@ -1138,7 +1190,7 @@ class Planner:
             half = _search.half_discretisation(self.discretisation)
             if half is None:
                 return None
-            self._half = _Stage(self.problem, half, self.options, kernels=self._kernels)
+            self._half = _Stage(self.problem, half, self.options, kernels=self._kernels, objective_scaling=self._scaling)
             self.build_time += self._half.build_time
         return self._half
 
@@ -1253,7 +1305,9 @@ class Planner:
         if key not in self._refined:
             if len(self._refined) >= _MAX_CACHED_STAGES:
                 self._refined.pop(next(iter(self._refined)))
-            self._refined[key] = _Stage(self.problem, stage.discretisation.refined(fine), self.options, kernels=self._kernels)
+            self._refined[key] = _Stage(
+                self.problem, stage.discretisation.refined(fine), self.options, kernels=self._kernels, objective_scaling=self._scaling
+            )
         refined = self._refined[key]
         refined.forget()
         return refined

@@ -552,6 +552,34 @@ def test_no_gait_under_the_rate_bound_turns_farther(fastest_pure_turn):
     assert not gait.succeeded
 
 
+def test_the_farthest_gait_within_a_small_rate_bound_moves_as_the_square_of_the_bound():
+    """Small loops move at second order in their size (the depth-2 brackets): within ``|u| <= r``
+    over a fixed ``T`` the farthest gait's ``d / r^2`` tends to a limit as ``r -> 0``. Unscaled,
+    IPOPT's absolute tolerances let the barrier hold so small an objective off its bounds
+    (``d / r^2`` 0.0067 at ``r = 1e-3``, 7e-6 at ``1e-4``, each reported optimal); it is scaled to
+    order one (``gaitopt.planner.SCALED_DECADE``)."""
+    ratios = []
+    for r in (1e-3, 1e-4):
+        gait = plan(models.stretching(), None, objective="displacement", direction=FORWARD, max_rate=r, starts=2)
+        assert gait.status is Status.OPTIMAL and gait.verification.passed
+        _, u, _ = gait.sample(np.linspace(0.0, gait.duration, 401))
+        assert np.max(np.abs(u)) == pytest.approx(r, rel=1e-5)  # it rides the bound
+        ratios.append(gait.cycle_displacement[0] / r**2)
+    assert ratios[0] > 0.0095
+    assert ratios[1] == pytest.approx(ratios[0], rel=2e-3)
+
+
+def test_a_rate_bound_within_which_no_loop_moves_as_far_as_the_solver_resolves_is_refused():
+    """Below ``limits.MIN_LOOP_DISPLACEMENT`` per cycle the displacement is lost in IPOPT's
+    tolerance on the dynamics: refused before anything is built, naming the bound. An open
+    free stroke moves at first order (its straight start), so its loops do not bound it."""
+    with pytest.raises(errors.InputError, match=r"max_rate = \[1e-05, 1e-05, 1e-05\].* moves 3\.4\de-13 per cycle, below 1e-12"):
+        Planner(models.stretching(), objective="displacement", direction=FORWARD, max_rate=1e-5)
+    with pytest.raises(errors.InputError, match="below 1e-12"):  # sliding's loops move at third order
+        Planner(models.sliding(), objective="displacement", direction=FORWARD, max_rate=1e-4)
+    Planner(models.stretching(), objective="displacement", direction=FORWARD, max_rate=1e-5, periodic=False, end="free")
+
+
 @pytest.mark.slow
 def test_energy_budget_is_active_at_the_optimum():
     budget = 0.5
