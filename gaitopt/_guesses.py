@@ -146,6 +146,29 @@ def open_strokes(pb: PlanningProblem, s0: np.ndarray, g_c: np.ndarray | None) ->
     return [Stroke(label, delta * scale)] if np.isfinite(scale) and scale > 0 else []
 
 
+def straight_stroke_score(pb: PlanningProblem, s0: np.ndarray) -> float:
+    """The displacement ``d`` along the direction (``|(x, y)|`` without one) of a free stroke's straight
+    start (:func:`open_strokes`, none: 0), shrunk as the loops are to the rate bounds over the nominal duration.
+
+    Parameters
+    ----------
+    pb
+        A target-free planning problem.
+    s0
+        The start shape.
+    """
+    strokes = open_strokes(pb, s0, None)
+    if not strokes:
+        return 0.0
+    stroke, bounded = strokes[0], np.isfinite(pb.max_rate)
+    if bounded.any():
+        peak = float(np.max(np.abs(stroke.delta[bounded]) / pb.nominal_duration / pb.max_rate[bounded]))
+        if peak > 1:
+            stroke = replace(stroke, delta=stroke.delta * 0.9 / peak)
+    g = displacement(pb, s0, stroke)
+    return float(np.hypot(g[0], g[1])) if pb.direction is None else float(np.asarray(pb.direction, float) @ g)
+
+
 def still(pb: PlanningProblem) -> Loop:
     """The gait that does not change shape: the loop of radius 0."""
     n = pb.swimmer.n_shape

@@ -232,8 +232,9 @@ def objective_decade(objective: float) -> int:
 # 0.00666 at 1e-3, 7.4e-6 at 1e-4 and -3.3e-5 at 1e-5 (backwards), each reported optimal;
 # with the objective scaled to order one, 0.00994, 0.00983, 0.00982 and 0.00998. So the
 # displacement and the efficiency are scaled by 10^k (IPOPT's obj_scaling_factor; the optimum
-# is unchanged), k the objective_decade of the best candidate loop's score, when k >= 3 (a score
-# below ~0.003). The scores underestimate the optima by up to 10x (the efficiency's d / L:
+# is unchanged), k the objective_decade of the best candidate loop's score (or of an open free
+# stroke's straight start, which moves at first order, if larger), when k >= 3 (a score below
+# ~0.003). The scores underestimate the optima by up to 10x (the efficiency's d / L:
 # stretching's 0.0192 and telescopic's 0.0069 against optima of 0.118 and 0.075; the fastest
 # gaits within |u| <= 2, whose loops are shrunk to the bound: stretching's 0.0163 against
 # d = 0.109), and above this threshold the bias was below 1e-7 relative (stretching's and
@@ -242,18 +243,18 @@ def objective_decade(objective: float) -> int:
 SCALED_DECADE = 3
 
 
-def _objective_scaling(scored_loops: Sequence[tuple[guesses.Loop, float]]) -> float:
-    """IPOPT's ``obj_scaling_factor`` of a maximised objective: ``10^k`` when its best candidate loop
-    (``scored_loops[0]``, :func:`gaitopt._guesses.scored_objective_loops`) scores below ~0.003
-    (``k = objective_decade(score) >= SCALED_DECADE``), else 1."""
-    k = objective_decade(scored_loops[0][1]) if scored_loops else 0
+def _objective_scaling(predicted: float) -> float:
+    """IPOPT's ``obj_scaling_factor`` of a maximised objective: ``10^k`` when its ``predicted`` value
+    (the best candidate loop's score, :func:`gaitopt._guesses.scored_objective_loops`, or an open
+    stroke's straight start's, :func:`gaitopt._guesses.straight_stroke_score`) is below ~0.003
+    (``k = objective_decade(predicted) >= SCALED_DECADE``), else 1."""
+    k = objective_decade(predicted)
     return 10.0**k if k >= SCALED_DECADE else 1.0
 
 
-def _check_loop_displacement(problem: PlanningProblem, scored_loops: Sequence[tuple[guesses.Loop, float]]) -> None:
-    """Refuse a displacement objective whose best candidate loop moves less than
-    :data:`~gaitopt.limits.MIN_LOOP_DISPLACEMENT` per cycle within its bounds (IPOPT would lose it)."""
-    best = scored_loops[0][1] if scored_loops else 0.0
+def _check_loop_displacement(problem: PlanningProblem, best: float) -> None:
+    """Refuse a displacement objective on a closed shape path whose best candidate loop moves ``best``,
+    less than :data:`~gaitopt.limits.MIN_LOOP_DISPLACEMENT`, per cycle within its bounds (IPOPT would lose it)."""
     if 0 < best < MIN_LOOP_DISPLACEMENT:  # a loop that moves nowhere forward is another matter (the search finds no motion)
         rates = ", ".join("none" if not np.isfinite(r) else f"{r:g}" for r in problem.max_rate)
         raise InputError(
@@ -855,13 +856,17 @@ class Planner:
         # one interval's functions, shared by every mesh's NLP (the base, half, coarse and refined meshes)
         self._kernels = IntervalKernels(problem, discretisation.degree, discretisation.scheme)
         # the candidate loops of a maximised objective, ranked by it: the starts of its searches, and
-        # the scale of its objective where the shape ends where it starts (an open stroke's straight
-        # start moves at first order, its loops at second: they would not predict its optimum)
+        # with an open stroke's straight start (which moves at first order), the scale of its objective
         self._scored_loops = [] if problem.needs_target else guesses.scored_objective_loops(problem, problem.nominal_start)
-        closed = problem.end is EndCondition.START
-        if closed and problem.objective == "displacement":
-            _check_loop_displacement(problem, self._scored_loops)
-        self._scaling = _objective_scaling(self._scored_loops) if closed else 1.0
+        self._scaling = 1.0
+        if not problem.needs_target:
+            predicted = self._scored_loops[0][1] if self._scored_loops else 0.0
+            if problem.end is EndCondition.START:
+                if problem.objective == "displacement":
+                    _check_loop_displacement(problem, predicted)
+            else:
+                predicted = max(predicted, guesses.straight_stroke_score(problem, problem.nominal_start))
+            self._scaling = _objective_scaling(predicted)
         self._base = _Stage(problem, discretisation, solver, kernels=self._kernels, objective_scaling=self._scaling)
         self._stage = self._base  # the mesh that solves the next target
         self._refined: dict[bytes, _Stage] = {}

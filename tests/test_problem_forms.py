@@ -569,6 +569,19 @@ def test_the_farthest_gait_within_a_small_rate_bound_moves_as_the_square_of_the_
     assert ratios[1] == pytest.approx(ratios[0], rel=2e-3)
 
 
+def test_the_farthest_open_stroke_within_a_small_rate_bound_moves_as_the_bound():
+    """An open free stroke moves at first order in its size (``g ~ exp(A(s0) delta)``): its farthest
+    swim within ``|u| <= r`` moves ``d / r`` -> a limit. Unscaled, ``r = 1e-5`` fell 3.6e-4 short of
+    it; the objective is scaled by the straight start's displacement."""
+    sw = models.purcell(link_lengths=(1.0, 2.0, 1.0))
+    ratios = []
+    for r in (1e-3, 1e-5):
+        gait = plan(sw, None, objective="displacement", direction=FORWARD, duration=2.0, max_rate=r, periodic=False, start="free", end="free", starts=2)
+        assert gait.status is Status.OPTIMAL and gait.verification.passed
+        ratios.append(gait.cycle_displacement[0] / r)
+    assert ratios[1] == pytest.approx(ratios[0], rel=2e-5)
+
+
 def test_a_rate_bound_within_which_no_loop_moves_as_far_as_the_solver_resolves_is_refused():
     """Below ``limits.MIN_LOOP_DISPLACEMENT`` per cycle the displacement is lost in IPOPT's
     tolerance on the dynamics: refused before anything is built, naming the bound. An open
