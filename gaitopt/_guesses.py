@@ -147,8 +147,8 @@ def open_strokes(pb: PlanningProblem, s0: np.ndarray, g_c: np.ndarray | None) ->
 
 
 def straight_stroke_score(pb: PlanningProblem, s0: np.ndarray) -> float:
-    """The displacement ``d`` along the direction (``|(x, y)|`` without one) of a free stroke's straight
-    start (:func:`open_strokes`, none: 0), shrunk as the loops are to the rate bounds over the nominal duration.
+    """The displacement ``d`` (:func:`objective_displacement`) of a free stroke's straight start
+    (:func:`open_strokes`), shrunk as the loops are to the rate bounds (:func:`rate_peak`).
 
     Parameters
     ----------
@@ -156,16 +156,49 @@ def straight_stroke_score(pb: PlanningProblem, s0: np.ndarray) -> float:
         A target-free planning problem.
     s0
         The start shape.
+
+    Returns
+    -------
+    float
+        ``d`` of the first straight start, 0 when there is none (a closed shape path).
     """
     strokes = open_strokes(pb, s0, None)
     if not strokes:
         return 0.0
-    stroke, bounded = strokes[0], np.isfinite(pb.max_rate)
-    if bounded.any():
-        peak = float(np.max(np.abs(stroke.delta[bounded]) / pb.nominal_duration / pb.max_rate[bounded]))
-        if peak > 1:
-            stroke = replace(stroke, delta=stroke.delta * 0.9 / peak)
-    g = displacement(pb, s0, stroke)
+    stroke = strokes[0]
+    peak = rate_peak(pb, stroke)
+    if peak > 1:
+        stroke = replace(stroke, delta=stroke.delta * 0.9 / peak)
+    return objective_displacement(pb, displacement(pb, s0, stroke))
+
+
+def rate_peak(pb: PlanningProblem, loop: Loop | Stroke) -> float:
+    """The largest ratio of a loop's (or a stroke's) shape rate, run over the nominal duration, to its rate bound (0 if none is bounded).
+
+    Parameters
+    ----------
+    pb
+        The planning problem (its ``max_rate``, inf where unbounded, and ``nominal_duration``).
+    loop
+        The loop or stroke, one traversal per cycle.
+    """
+    bounded = np.isfinite(pb.max_rate)
+    if not bounded.any():
+        return 0.0
+    phi = (np.arange(_STEPS) + 0.5) * (2 * np.pi / _STEPS)
+    return float(np.max(np.abs(loop.rate(phi))[:, bounded] * (2 * np.pi / pb.nominal_duration) / pb.max_rate[bounded]))
+
+
+def objective_displacement(pb: PlanningProblem, g: np.ndarray) -> float:
+    """``d`` of a pose ``g`` for a target-free objective: ``w . g`` along its direction ``w``, else ``|(x, y)|``.
+
+    Parameters
+    ----------
+    pb
+        The planning problem (its ``direction``).
+    g
+        A pose ``(x, y, theta)``.
+    """
     return float(np.hypot(g[0], g[1])) if pb.direction is None else float(np.asarray(pb.direction, float) @ g)
 
 
@@ -327,6 +360,20 @@ def objective_loops(pb: PlanningProblem, s0: np.ndarray, count: int) -> list[Loo
 def scored_objective_loops(pb: PlanningProblem, s0: np.ndarray) -> list[tuple[Loop, float]]:
     """Every candidate loop for the target-free objectives with its score, ranked by the objective itself, best first.
 
+    Parameters
+    ----------
+    pb
+        A target-free planning problem.
+    s0
+        The start shape of the loops.
+
+    Returns
+    -------
+    list
+        ``(loop, score)`` pairs, best first, without repeated starts (:func:`_without_repeated_starts`);
+        a rate-bounded loop's unshrunk version (the displacement's ``", full size"``) carries its shrunk
+        version's score. The planner also scales a tiny objective by the best score (``gaitopt.planner.SCALED_DECADE``).
+
     Every candidate loop (:func:`candidate_loops`) is tried at the largest radius and, for
     the efficiency (whose optimum may be a loop of any size), at half of it (labelled
     ``", half size"``, so that a solver report names the two apart); a loop whose
@@ -350,13 +397,11 @@ def scored_objective_loops(pb: PlanningProblem, s0: np.ndarray) -> list[tuple[Lo
     w = None if pb.direction is None else np.asarray(pb.direction, float)
     aim = np.array([1.0, 0.0, 0.0]) if w is None else _normalised(pb, w)
     phi = (np.arange(_STEPS) + 0.5) * (2 * np.pi / _STEPS)
-    bounded = np.isfinite(pb.max_rate)
     radii = (_MAX_RADIUS, _MAX_RADIUS / 2) if pb.objective == "efficiency" else (_MAX_RADIUS,)
 
     def score(loop: Loop) -> float:
         """``d`` of one traversal, per metric length ``L`` for the efficiency."""
-        g = displacement(pb, s0, loop)
-        d = float(np.hypot(g[0], g[1])) if w is None else float(w @ g)
+        d = objective_displacement(pb, displacement(pb, s0, loop))
         if pb.objective != "efficiency":
             return d
         shapes, rates = loop.shape(s0, phi), loop.rate(phi)
@@ -371,13 +416,12 @@ def scored_objective_loops(pb: PlanningProblem, s0: np.ndarray) -> list[tuple[Lo
             if radius != radii[0]:  # the efficiency's smaller start: named apart from the same loop at full size
                 loop = replace(loop, label=f"{base.label}, half size")
             versions = [loop]
-            if bounded.any():
-                peak = np.max(np.abs(loop.rate(phi))[:, bounded] * (2 * np.pi / pb.nominal_duration) / pb.max_rate[bounded])
-                if peak > 1:
-                    shrunk = loop.scaled(radius * 0.9 / peak)
-                    versions = [replace(shrunk, label=f"{loop.label}, within the rate bound")]
-                    if pb.objective == "displacement":
-                        versions.append(replace(loop, label=f"{loop.label}, full size"))
+            peak = rate_peak(pb, loop)
+            if peak > 1:
+                shrunk = loop.scaled(radius * 0.9 / peak)
+                versions = [replace(shrunk, label=f"{loop.label}, within the rate bound")]
+                if pb.objective == "displacement":
+                    versions.append(replace(loop, label=f"{loop.label}, full size"))
             d = score(versions[0])
             reversal = 0
             if pb.objective == "efficiency" and d <= 0:  # run it backwards instead (see above)

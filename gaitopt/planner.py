@@ -246,22 +246,24 @@ SCALED_DECADE = 3
 def _objective_scaling(predicted: float) -> float:
     """IPOPT's ``obj_scaling_factor`` of a maximised objective: ``10^k`` when its ``predicted`` value
     (the best candidate loop's score, :func:`gaitopt._guesses.scored_objective_loops`, or an open
-    stroke's straight start's, :func:`gaitopt._guesses.straight_stroke_score`) is below ~0.003
-    (``k = objective_decade(predicted) >= SCALED_DECADE``), else 1."""
+    stroke's straight start's, :func:`gaitopt._guesses.straight_stroke_score`) is below ~0.003 in
+    magnitude (``k = objective_decade(predicted) >= SCALED_DECADE``), else 1. The magnitude: a loop
+    that moves backwards, run in reverse, moves as far forwards (``g^-1``), which the search may find."""
     k = objective_decade(predicted)
     return 10.0**k if k >= SCALED_DECADE else 1.0
 
 
 def _check_loop_displacement(problem: PlanningProblem, best: float) -> None:
-    """Refuse a displacement objective on a closed shape path whose best candidate loop moves ``best``,
-    less than :data:`~gaitopt.limits.MIN_LOOP_DISPLACEMENT`, per cycle within its bounds (IPOPT would lose it)."""
+    """Refuse a displacement objective on a closed shape path from a fixed start whose best candidate loop
+    moves ``best``, less than :data:`~gaitopt.limits.MIN_LOOP_DISPLACEMENT`, per cycle within its bounds
+    (IPOPT would lose it in its tolerance on the dynamics)."""
     if 0 < best < MIN_LOOP_DISPLACEMENT:  # a loop that moves nowhere forward is another matter (the search finds no motion)
         rates = ", ".join("none" if not np.isfinite(r) else f"{r:g}" for r in problem.max_rate)
         raise InputError(
-            f"objective='displacement': the best candidate loop within the bounds (max_rate = [{rates}], duration = "
-            f"{problem.nominal_duration:g}, the shape bounds) moves {best:.3g} per cycle, below {MIN_LOOP_DISPLACEMENT:g}, the "
-            "smallest displacement the solver resolves (it holds the dynamics to 1e-10; gaitopt.limits): raise max_rate or the "
-            "duration, or use the model in other units"
+            f"objective='displacement': the best candidate loop from the start shape within the bounds (max_rate = [{rates}], "
+            f"duration = {problem.nominal_duration:g}, the shape bounds) moves {best:.3g} per cycle along the direction, below "
+            f"{MIN_LOOP_DISPLACEMENT:g}, the smallest displacement the solver resolves (it holds the dynamics to 1e-10; "
+            "gaitopt.limits): raise max_rate or the duration, choose another direction or start, or use the model in other units"
         )
 
 
@@ -853,20 +855,19 @@ class Planner:
         self.problem: PlanningProblem = problem
         self.discretisation: Discretisation = discretisation
         self.options: SolverOptions = solver
-        # one interval's functions, shared by every mesh's NLP (the base, half, coarse and refined meshes)
-        self._kernels = IntervalKernels(problem, discretisation.degree, discretisation.scheme)
         # the candidate loops of a maximised objective, ranked by it: the starts of its searches, and
         # with an open stroke's straight start (which moves at first order), the scale of its objective
         self._scored_loops = [] if problem.needs_target else guesses.scored_objective_loops(problem, problem.nominal_start)
         self._scaling = 1.0
         if not problem.needs_target:
             predicted = self._scored_loops[0][1] if self._scored_loops else 0.0
-            if problem.end is EndCondition.START:
-                if problem.objective == "displacement":
-                    _check_loop_displacement(problem, predicted)
-            else:
+            if not _closed_path(problem):
                 predicted = max(predicted, guesses.straight_stroke_score(problem, problem.nominal_start))
+            elif problem.objective == "displacement" and not problem.free_start:  # a free start's loops may lie elsewhere
+                _check_loop_displacement(problem, predicted)
             self._scaling = _objective_scaling(predicted)
+        # one interval's functions, shared by every mesh's NLP (the base, half, coarse and refined meshes)
+        self._kernels = IntervalKernels(problem, discretisation.degree, discretisation.scheme)
         self._base = _Stage(problem, discretisation, solver, kernels=self._kernels, objective_scaling=self._scaling)
         self._stage = self._base  # the mesh that solves the next target
         self._refined: dict[bytes, _Stage] = {}

@@ -212,7 +212,10 @@ class ProblemFile:
         """
         if self.prescribed is not None:
             raise InputError(f"{self.path}: a [prescribed] gait is simulated, not planned (use gaitopt.solve_problem)")
-        return Planner(self.swimmer, **{**dict(self.planner_options), **overrides})
+        try:
+            return Planner(self.swimmer, **{**dict(self.planner_options), **overrides})
+        except InputError as exc:  # found only by the planner (e.g. a rate bound within which no loop moves): name the file
+            raise type(exc)(str(exc) if str(exc).startswith(str(self.path)) else f"{self.path}: {exc}") from None
 
 
 def file_error(path: str, message: str) -> ProblemFileError:

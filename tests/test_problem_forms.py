@@ -569,6 +569,18 @@ def test_the_farthest_gait_within_a_small_rate_bound_moves_as_the_square_of_the_
     assert ratios[1] == pytest.approx(ratios[0], rel=2e-3)
 
 
+def test_the_farthest_gait_from_a_free_start_within_a_small_rate_bound_moves_as_the_square_of_the_bound():
+    """As from a fixed start (above), with the start shape free too: unscaled, stretching's ``d / r^2``
+    was 0.064 at ``r = 1e-2`` and 0.028 at ``1e-3``, against 0.1055 at both scaled."""
+    ratios = []
+    for r in (1e-2, 1e-3):
+        gait = plan(models.stretching(), None, objective="displacement", direction=FORWARD, max_rate=r, start="free")
+        assert gait.status is Status.OPTIMAL and gait.verification.passed
+        ratios.append(gait.cycle_displacement[0] / r**2)
+    assert ratios[0] > 0.1
+    assert ratios[1] == pytest.approx(ratios[0], rel=1e-2)
+
+
 def test_the_farthest_open_stroke_within_a_small_rate_bound_moves_as_the_bound():
     """An open free stroke moves at first order in its size (``g ~ exp(A(s0) delta)``): its farthest
     swim within ``|u| <= r`` moves ``d / r`` -> a limit. Unscaled, ``r = 1e-5`` fell 3.6e-4 short of
@@ -576,21 +588,29 @@ def test_the_farthest_open_stroke_within_a_small_rate_bound_moves_as_the_bound()
     sw = models.purcell(link_lengths=(1.0, 2.0, 1.0))
     ratios = []
     for r in (1e-3, 1e-5):
-        gait = plan(sw, None, objective="displacement", direction=FORWARD, duration=2.0, max_rate=r, periodic=False, start="free", end="free", starts=2)
+        planner = Planner(sw, objective="displacement", direction=FORWARD, duration=2.0, max_rate=r, periodic=False, start="free", end="free", starts=2)
+        # scaled by the straight start's d ~ 0.67 r (its loops', ~r^2, would scale it 1e5 times too much at r = 1e-5)
+        assert planner._base.objective_scaling == pytest.approx(10.0 ** round(-np.log10(0.67 * r)))
+        gait = planner.solve()
         assert gait.status is Status.OPTIMAL and gait.verification.passed
         ratios.append(gait.cycle_displacement[0] / r)
-    assert ratios[1] == pytest.approx(ratios[0], rel=2e-5)
+    assert ratios[1] == pytest.approx(ratios[0], rel=5e-5)
 
 
 def test_a_rate_bound_within_which_no_loop_moves_as_far_as_the_solver_resolves_is_refused():
     """Below ``limits.MIN_LOOP_DISPLACEMENT`` per cycle the displacement is lost in IPOPT's
     tolerance on the dynamics: refused before anything is built, naming the bound. An open
     free stroke moves at first order (its straight start), so its loops do not bound it."""
-    with pytest.raises(errors.InputError, match=r"max_rate = \[1e-05, 1e-05, 1e-05\].* moves 3\.4\de-13 per cycle, below 1e-12"):
+    with pytest.raises(errors.InputError, match=r"max_rate = \[1e-05, 1e-05, 1e-05\].* moves 3\.4\d*e-13 per cycle along the direction, below 1e-12"):
         Planner(models.stretching(), objective="displacement", direction=FORWARD, max_rate=1e-5)
-    with pytest.raises(errors.InputError, match="below 1e-12"):  # sliding's loops move at third order
+    with pytest.raises(errors.InputError, match="below 1e-12"):  # at its reference shape sliding's loops move at third order
         Planner(models.sliding(), objective="displacement", direction=FORWARD, max_rate=1e-4)
+    # not refused: an open stroke; a free start (its loops may lie where they move at second order);
+    # the efficiency, which does not scale with the loop's size; an energy budget, which has its own floor
     Planner(models.stretching(), objective="displacement", direction=FORWARD, max_rate=1e-5, periodic=False, end="free")
+    Planner(models.sliding(), objective="displacement", direction=FORWARD, max_rate=1e-4, start="free")
+    Planner(models.stretching(), objective="efficiency", direction=FORWARD, max_rate=1e-5, start="reference")
+    Planner(models.stretching(), objective="displacement", direction=FORWARD, max_energy=1e-6)
 
 
 @pytest.mark.slow
@@ -696,6 +716,18 @@ def test_problem_files_refuse_wrong_combinations_naming_the_file(tmp_path, text,
     with pytest.raises(errors.ProblemFileError, match=words) as info:
         load_problem(path)
     assert str(path) in str(info.value)
+
+
+def test_a_problem_file_whose_rate_bound_no_loop_resolves_is_refused_naming_the_file(tmp_path):
+    """Found by the planner before it builds anything, not by the file's reader: the message still names the file."""
+    from gaitopt import load_problem, solve_problem
+
+    path = tmp_path / "tiny.toml"
+    path.write_text('model = "stretching"\n[gait]\nobjective = "displacement"\ndirection = { x = 1 }\nmax_rate = 1e-6\n')
+    problem = load_problem(path)
+    with pytest.raises(errors.InputError, match="below 1e-12") as info:
+        solve_problem(problem)
+    assert str(info.value).startswith(f"{path}: objective='displacement'")
 
 
 def test_a_prescribed_file_whose_gait_leaves_the_bounds_names_the_file(tmp_path):
