@@ -112,8 +112,8 @@ def _limits() -> list[str]:
         ("cycle duration T (`gait.duration`, `prescribed.duration`)", f"[{limits.MIN_DURATION:g}, {limits.MAX_DURATION:g}]"),
         ("energy budget per cycle (`gait.max_energy`)", f"[{limits.MIN_ENERGY_BUDGET:g}, {limits.IPOPT_INFINITY:g})"),
         ("rate bound (`gait.max_rate`)", f"< {limits.IPOPT_INFINITY:g}"),
-        ("displacement per cycle of the best candidate loop, `objective = \"displacement\"` with the shape back at its start "
-         "(set by `max_rate`, the shape bounds, `duration`)", f">= {limits.MIN_LOOP_DISPLACEMENT:g}"),
+        ("displacement per cycle of the best candidate loop, `objective = \"displacement\"` from a fixed start with the shape "
+         "back at it (set by `max_rate`, the shape bounds, `duration`)", f">= {limits.MIN_LOOP_DISPLACEMENT:g}"),
         ("distance of a target (`target.x`, `target.y`), body lengths per cycle", f"{limits.MAX_TARGET_PER_CYCLE:g}"),
         ("turn of a target (`target.theta`), rad per cycle", f"{limits.MAX_TURN_PER_CYCLE:g}"),
     ]

@@ -52,7 +52,7 @@ SCALE_PARAMETERS = ("c_par", "c_perp", "length", "min_length", "max_length", "li
 # stretching, forward, d / E -> 0.01326 for small loops): 99.8% of a budget of 1e-6 used, 94% of
 # 1e-8, and at 1e-9 an "optimal" gait of energy 1e-14 moving backwards.
 MIN_ENERGY_BUDGET = 1e-6
-# A displacement objective on a closed shape path (periodic, or a free stroke with end="start")
+# A displacement objective on a closed shape path from a fixed start (periodic, or a free stroke back to its start)
 # has a candidate loop that moves at least MIN_LOOP_DISPLACEMENT per cycle (model length units)
 # within its bounds (the rate bound, the shape bounds, the duration): IPOPT holds the dynamics to
 # 1e-10 (absolute), and a smaller displacement is lost in it, even with the objective scaled to
