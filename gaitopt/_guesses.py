@@ -172,6 +172,30 @@ def straight_stroke_score(pb: PlanningProblem, s0: np.ndarray) -> float:
     return objective_displacement(pb, displacement(pb, s0, stroke))
 
 
+def free_start_score(pb: PlanningProblem) -> float:
+    """The best candidate loop's score (:func:`scored_objective_loops`) from the nominal start and from
+    the shapes halfway from it to each bound along each shape axis: a free start's optimum may lie
+    where the brackets are larger (sliding's reference shape is symmetric, and there the x-part of
+    its depth-2 bracket vanishes: within max_rate = 1e-3 its loops score 4e-12 there, 1.4e-8
+    halfway to a bound of its second shape variable).
+
+    Parameters
+    ----------
+    pb
+        A target-free planning problem (its nominal start and shape bounds).
+    """
+    s0, lo, hi = pb.nominal_start, np.asarray(pb.lower, float), np.asarray(pb.upper, float)
+    shapes = [s0]
+    for i in range(s0.size):
+        for bound in (lo[i], hi[i]):
+            if np.isfinite(bound):
+                s = s0.copy()
+                s[i] += 0.5 * (bound - s0[i])
+                shapes.append(s)
+    scores = [scored[0][1] for scored in (scored_objective_loops(pb, s) for s in shapes) if scored]
+    return max(scores, key=abs, default=0.0)
+
+
 def rate_peak(pb: PlanningProblem, loop: Loop | Stroke) -> float:
     """The largest ratio of a loop's (or a stroke's) shape rate, run over the nominal duration, to its rate bound (0 if none is bounded).
 

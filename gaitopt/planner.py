@@ -865,6 +865,8 @@ class Planner:
                 predicted = max(predicted, guesses.straight_stroke_score(problem, problem.nominal_start))
             elif problem.objective == "displacement" and not problem.free_start:  # a free start's loops may lie elsewhere
                 _check_loop_displacement(problem, predicted)
+            if problem.free_start and _objective_scaling(predicted) != 1.0:  # and move more there (only looked at when it matters)
+                predicted = max(predicted, guesses.free_start_score(problem), key=abs)
             self._scaling = _objective_scaling(predicted)
         # one interval's functions, shared by every mesh's NLP (the base, half, coarse and refined meshes)
         self._kernels = IntervalKernels(problem, discretisation.degree, discretisation.scheme)

@@ -569,12 +569,15 @@ def test_the_farthest_gait_within_a_small_rate_bound_moves_as_the_square_of_the_
     assert ratios[1] == pytest.approx(ratios[0], rel=2e-3)
 
 
-def test_the_farthest_gait_from_a_free_start_within_a_small_rate_bound_moves_as_the_square_of_the_bound():
+@pytest.mark.parametrize("name", ["stretching", "sliding"])
+def test_the_farthest_gait_from_a_free_start_within_a_small_rate_bound_moves_as_the_square_of_the_bound(name):
     """As from a fixed start (above), with the start shape free too: unscaled, stretching's ``d / r^2``
-    was 0.064 at ``r = 1e-2`` and 0.028 at ``1e-3``, against 0.1055 at both scaled."""
+    was 0.064 at ``r = 1e-2`` and 0.028 at ``1e-3``, against 0.1055 at both scaled. Sliding's loops
+    move at third order at its reference shape, at second elsewhere: scaled by the reference shape's
+    loops alone, its plan within ``1e-3`` did not converge (``_guesses.free_start_score``)."""
     ratios = []
     for r in (1e-2, 1e-3):
-        gait = plan(models.stretching(), None, objective="displacement", direction=FORWARD, max_rate=r, start="free")
+        gait = plan(models.create(name), None, objective="displacement", direction=FORWARD, max_rate=r, start="free")
         assert gait.status is Status.OPTIMAL and gait.verification.passed
         ratios.append(gait.cycle_displacement[0] / r**2)
     assert ratios[0] > 0.1
