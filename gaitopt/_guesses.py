@@ -173,8 +173,8 @@ def straight_stroke_score(pb: PlanningProblem, s0: np.ndarray) -> float:
 
 
 def free_start_score(pb: PlanningProblem) -> float:
-    """The best candidate loop's score (:func:`scored_objective_loops`) from the nominal start and from
-    the shapes halfway from it to each bound along each shape axis: a free start's optimum may lie
+    """The best candidate loop's score (:func:`scored_objective_loops`) from the shapes halfway from the
+    nominal start to each bound along each shape axis (0 if none): a free start's optimum may lie
     where the brackets are larger (sliding's reference shape is symmetric, and there the x-part of
     its depth-2 bracket vanishes: within max_rate = 1e-3 its loops score 4e-12 there, 1.4e-8
     halfway to a bound of its second shape variable).
@@ -185,7 +185,7 @@ def free_start_score(pb: PlanningProblem) -> float:
         A target-free planning problem (its nominal start and shape bounds).
     """
     s0, lo, hi = pb.nominal_start, np.asarray(pb.lower, float), np.asarray(pb.upper, float)
-    shapes = [s0]
+    shapes = []
     for i in range(s0.size):
         for bound in (lo[i], hi[i]):
             if np.isfinite(bound):

@@ -243,12 +243,24 @@ def objective_decade(objective: float) -> int:
 SCALED_DECADE = 3
 
 
-def _objective_scaling(predicted: float) -> float:
-    """IPOPT's ``obj_scaling_factor`` of a maximised objective: ``10^k`` when its ``predicted`` value
-    (the best candidate loop's score, :func:`gaitopt._guesses.scored_objective_loops`, or an open
-    stroke's straight start's, :func:`gaitopt._guesses.straight_stroke_score`) is below ~0.003 in
-    magnitude (``k = objective_decade(predicted) >= SCALED_DECADE``), else 1. The magnitude: a loop
-    that moves backwards, run in reverse, moves as far forwards (``g^-1``), which the search may find."""
+def _objective_scaling(problem: PlanningProblem, scored_loops: Sequence[tuple[guesses.Loop, float]]) -> float:
+    """IPOPT's ``obj_scaling_factor`` of a maximised objective: ``10^k`` when its predicted value is below
+    ~0.003 in magnitude (``k = objective_decade(predicted) >= SCALED_DECADE``), else 1; refuses, from a fixed
+    start on a closed shape path, a displacement that no loop resolves (:func:`_check_loop_displacement`).
+
+    The prediction is the best candidate loop's score (``scored_loops[0]``), or an open stroke's
+    straight start's if larger (it moves at first order, :func:`gaitopt._guesses.straight_stroke_score`),
+    or, from a free start whose loops predict a scaled objective, the best loop's near the bounds too
+    (:func:`gaitopt._guesses.free_start_score`). Its magnitude: a loop that moves backwards, run in
+    reverse, moves as far forwards (``g^-1``), which the search may find.
+    """
+    predicted = scored_loops[0][1] if scored_loops else 0.0
+    if not _closed_path(problem):
+        predicted = max(predicted, guesses.straight_stroke_score(problem, problem.nominal_start))
+    elif problem.objective == "displacement" and not problem.free_start:  # a free start's loops may lie elsewhere
+        _check_loop_displacement(problem, predicted)
+    if problem.free_start and objective_decade(predicted) >= SCALED_DECADE:  # and move more there (looked at only when it matters)
+        predicted = max(predicted, guesses.free_start_score(problem), key=abs)
     k = objective_decade(predicted)
     return 10.0**k if k >= SCALED_DECADE else 1.0
 
@@ -855,22 +867,12 @@ class Planner:
         self.problem: PlanningProblem = problem
         self.discretisation: Discretisation = discretisation
         self.options: SolverOptions = solver
-        # the candidate loops of a maximised objective, ranked by it: the starts of its searches, and
-        # with an open stroke's straight start (which moves at first order), the scale of its objective
+        # the candidate loops of a maximised objective, ranked by it: the starts of its searches, and the scale of its objective
         self._scored_loops = [] if problem.needs_target else guesses.scored_objective_loops(problem, problem.nominal_start)
-        self._scaling = 1.0
-        if not problem.needs_target:
-            predicted = self._scored_loops[0][1] if self._scored_loops else 0.0
-            if not _closed_path(problem):
-                predicted = max(predicted, guesses.straight_stroke_score(problem, problem.nominal_start))
-            elif problem.objective == "displacement" and not problem.free_start:  # a free start's loops may lie elsewhere
-                _check_loop_displacement(problem, predicted)
-            if problem.free_start and _objective_scaling(predicted) != 1.0:  # and move more there (only looked at when it matters)
-                predicted = max(predicted, guesses.free_start_score(problem), key=abs)
-            self._scaling = _objective_scaling(predicted)
+        self._scaling = 1.0 if problem.needs_target else _objective_scaling(problem, self._scored_loops)
         # one interval's functions, shared by every mesh's NLP (the base, half, coarse and refined meshes)
         self._kernels = IntervalKernels(problem, discretisation.degree, discretisation.scheme)
-        self._base = _Stage(problem, discretisation, solver, kernels=self._kernels, objective_scaling=self._scaling)
+        self._base = self._new_stage(discretisation)
         self._stage = self._base  # the mesh that solves the next target
         self._refined: dict[bytes, _Stage] = {}
         self._coarse: _Stage | None = None  # the global search's coarse mesh, built on first use
@@ -1178,9 +1180,7 @@ class Planner:
         if not d > 0:
             return []
         if self._growth is None:  # the same NLP with the displacement as a row, built on first use
-            self._growth = _Stage(
-                self.problem, self.discretisation, self.options, displacement_row=True, kernels=self._kernels, objective_scaling=self._scaling
-            )
+            self._growth = self._new_stage(self.discretisation, displacement_row=True)
             self.build_time += self._growth.build_time
         label = f"grown to {GROWTH:g} d of {best.label}"
         grown = self._growth.run(self._growth.solver, label, best.x, p, displacement_floor=GROWTH * d)
@@ -1192,22 +1192,27 @@ class Planner:
         gained = freed.converged and freed.objective < best.objective - _search.DISTINCT_RTOL * abs(best.objective)
         return [replace(freed, iterations=grown.iterations + freed.iterations, solve_time=grown.solve_time + freed.solve_time, eligible=gained, grown=True)]
 
+    def _new_stage(self, discretisation: Discretisation, options: SolverOptions | None = None, displacement_row: bool = False) -> _Stage:
+        """A stage of this planner's problem on ``discretisation``: its interval kernels and objective scaling shared."""
+        return _Stage(
+            self.problem, discretisation, self.options if options is None else options, displacement_row=displacement_row,
+            kernels=self._kernels, objective_scaling=self._scaling,
+        )
+
     def _half_stage(self) -> _Stage | None:
         """The half mesh of the search of every loop (:func:`gaitopt._search.every_loop`), built once; None for a small mesh."""
         if self._half is None:
             half = _search.half_discretisation(self.discretisation)
             if half is None:
                 return None
-            self._half = _Stage(self.problem, half, self.options, kernels=self._kernels, objective_scaling=self._scaling)
+            self._half = self._new_stage(half)
             self.build_time += self._half.build_time
         return self._half
 
     def _coarse_stage(self) -> _Stage:
         """The coarse mesh of the global search (:mod:`gaitopt._search`), built once."""
         if self._coarse is None:
-            self._coarse = _Stage(
-                self.problem, _search.coarse_discretisation(self.discretisation), _search.coarse_solver_options(self.options), kernels=self._kernels
-            )
+            self._coarse = self._new_stage(_search.coarse_discretisation(self.discretisation), _search.coarse_solver_options(self.options))
             self.build_time += self._coarse.build_time
         return self._coarse
 
@@ -1313,9 +1318,7 @@ class Planner:
         if key not in self._refined:
             if len(self._refined) >= _MAX_CACHED_STAGES:
                 self._refined.pop(next(iter(self._refined)))
-            self._refined[key] = _Stage(
-                self.problem, stage.discretisation.refined(fine), self.options, kernels=self._kernels, objective_scaling=self._scaling
-            )
+            self._refined[key] = self._new_stage(stage.discretisation.refined(fine))
         refined = self._refined[key]
         refined.forget()
         return refined
